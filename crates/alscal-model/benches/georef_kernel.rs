@@ -51,10 +51,7 @@ fn bench(c: &mut Criterion) {
                 .for_each(|(o, m)| {
                     let mut hint = 0;
                     for (o, m) in o.iter_mut().zip(m) {
-                        *o = geo
-                            .point_hinted(&trajectory, m, &mut hint)
-                            .unwrap()
-                            .to_array();
+                        *o = geo.point_hinted(&trajectory, m, &mut hint).unwrap().to_array();
                     }
                 })
         })
@@ -63,10 +60,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut hint = 0;
             for (o, m) in out.iter_mut().zip(&measurements) {
-                *o = geo
-                    .point_hinted(&trajectory, m, &mut hint)
-                    .unwrap()
-                    .to_array();
+                *o = geo.point_hinted(&trajectory, m, &mut hint).unwrap().to_array();
             }
         })
     });

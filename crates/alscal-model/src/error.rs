@@ -17,9 +17,7 @@ pub enum ModelError {
         end: f64,
     },
     /// Trajectory times must increase strictly.
-    #[error(
-        "trajectory record {index}: time {time:.6} s does not increase (previous {previous:.6} s)"
-    )]
+    #[error("trajectory record {index}: time {time:.6} s does not increase (previous {previous:.6} s)")]
     NonIncreasingTime {
         /// Record index (0-based).
         index: usize,

@@ -79,14 +79,7 @@ pub struct Vector<F: Frame> {
 
 impl<F: Frame> fmt::Debug for Vector<F> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "Vector<{}>({}, {}, {})",
-            F::CODE,
-            self.v.x,
-            self.v.y,
-            self.v.z
-        )
+        write!(f, "Vector<{}>({}, {}, {})", F::CODE, self.v.x, self.v.y, self.v.z)
     }
 }
 
@@ -107,10 +100,7 @@ impl<F: Frame> Vector<F> {
     /// Wraps raw components that the caller knows to be in frame `F`.
     #[inline]
     pub const fn from_raw(v: Vector3<f64>) -> Self {
-        Self {
-            v,
-            _frame: PhantomData,
-        }
+        Self { v, _frame: PhantomData }
     }
     /// The zero vector.
     #[inline]

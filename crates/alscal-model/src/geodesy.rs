@@ -67,13 +67,7 @@ pub fn geodetic_to_ecef(g: &Geodetic) -> Vector<Ecef> {
 
 /// [`geodetic_to_ecef`] from precomputed sines and cosines (the hot loop has them already).
 #[inline]
-pub fn geodetic_to_ecef_trig(
-    sin_lat: f64,
-    cos_lat: f64,
-    sin_lon: f64,
-    cos_lon: f64,
-    height: f64,
-) -> Vector<Ecef> {
+pub fn geodetic_to_ecef_trig(sin_lat: f64, cos_lat: f64, sin_lon: f64, cos_lon: f64, height: f64) -> Vector<Ecef> {
     let n = prime_vertical_radius(sin_lat);
     Vector::new(
         (n + height) * cos_lat * cos_lon,
@@ -101,8 +95,7 @@ pub fn ecef_to_geodetic(p: &Vector<Ecef>) -> Geodetic {
     let mut lat = 0.0;
     for _ in 0..6 {
         let (sb, cb) = beta.sin_cos();
-        let new_lat =
-            (z + WGS84_EP2 * WGS84_B * sb * sb * sb).atan2(r - WGS84_E2 * WGS84_A * cb * cb * cb);
+        let new_lat = (z + WGS84_EP2 * WGS84_B * sb * sb * sb).atan2(r - WGS84_E2 * WGS84_A * cb * cb * cb);
         let converged = (new_lat - lat).abs() < 1e-15;
         lat = new_lat;
         if converged {
@@ -146,17 +139,7 @@ pub fn r_gw_trig(sl: f64, cl: f64, so: f64, co: f64) -> Rotation<Ned, Ecef> {
 pub fn r_ecef_enu(lat: f64, lon: f64) -> Rotation<Ecef, Enu> {
     let (sl, cl) = lat.sin_cos();
     let (so, co) = lon.sin_cos();
-    Rotation::from_matrix(Matrix3::new(
-        -so,
-        co,
-        0.0,
-        -sl * co,
-        -sl * so,
-        cl,
-        cl * co,
-        cl * so,
-        sl,
-    ))
+    Rotation::from_matrix(Matrix3::new(-so, co, 0.0, -sl * co, -sl * so, cl, cl * co, cl * so, sl))
 }
 
 /// A displacement `d` (ECEF components) expressed in east/north/up at the geodetic position `at`.
@@ -233,21 +216,9 @@ mod tests {
         assert_relative_eq!(n.v.normalize(), r.column(0).into_owned(), epsilon = 1e-6);
         // ENU is NED re-ordered with up = −down.
         let enu = r_ecef_enu(lat, lon).m;
-        assert_relative_eq!(
-            enu.row(0).transpose(),
-            r.column(1).into_owned(),
-            epsilon = 1e-15
-        );
-        assert_relative_eq!(
-            enu.row(1).transpose(),
-            r.column(0).into_owned(),
-            epsilon = 1e-15
-        );
-        assert_relative_eq!(
-            enu.row(2).transpose(),
-            -r.column(2).into_owned(),
-            epsilon = 1e-15
-        );
+        assert_relative_eq!(enu.row(0).transpose(), r.column(1).into_owned(), epsilon = 1e-15);
+        assert_relative_eq!(enu.row(1).transpose(), r.column(0).into_owned(), epsilon = 1e-15);
+        assert_relative_eq!(enu.row(2).transpose(), -r.column(2).into_owned(), epsilon = 1e-15);
     }
 
     #[test]

@@ -132,11 +132,7 @@ impl Georeferencer {
 
     /// The ground point of one measurement: the trajectory is interpolated at `t + δt`.
     #[inline]
-    pub fn point(
-        &self,
-        trajectory: &Trajectory,
-        m: &Measurement,
-    ) -> Result<Vector<Ecef>, ModelError> {
+    pub fn point(&self, trajectory: &Trajectory, m: &Measurement) -> Result<Vector<Ecef>, ModelError> {
         let pose = trajectory.interpolate(m.time + self.time_offset)?;
         Ok(self.point_at_pose(&pose, m.range, m.scan_angle))
     }

@@ -363,19 +363,11 @@ pub static ERROR_KEYS: [(&str, &[Param]); 11] = [
     ("scan_plane_tilt", &[Param::ScanPlaneTilt]),
     (
         "boresight",
-        &[
-            Param::BoresightRoll,
-            Param::BoresightPitch,
-            Param::BoresightYaw,
-        ],
+        &[Param::BoresightRoll, Param::BoresightPitch, Param::BoresightYaw],
     ),
     (
         "ins_attitude",
-        &[
-            Param::InsAttitudeN,
-            Param::InsAttitudeE,
-            Param::InsAttitudeD,
-        ],
+        &[Param::InsAttitudeN, Param::InsAttitudeE, Param::InsAttitudeD],
     ),
     (
         "lever_arm_scanner",
@@ -393,10 +385,7 @@ pub static ERROR_KEYS: [(&str, &[Param]); 11] = [
             Param::LeverArmAntennaZ,
         ],
     ),
-    (
-        "gnss_bias_ned",
-        &[Param::GnssBiasN, Param::GnssBiasE, Param::GnssBiasD],
-    ),
+    ("gnss_bias_ned", &[Param::GnssBiasN, Param::GnssBiasE, Param::GnssBiasD]),
     ("time_offset", &[Param::TimeOffset]),
 ];
 
@@ -455,16 +444,12 @@ impl Param {
     /// The components held by an `[errors]` key (`boresight` → roll, pitch, yaw), or a
     /// single component by its full name.
     pub fn components_of(key: &str) -> Option<&'static [Param]> {
-        ERROR_KEYS
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, c)| *c)
-            .or_else(|| {
-                SPECS
-                    .iter()
-                    .position(|s| s.name == key)
-                    .map(|i| core::slice::from_ref(&Param::ALL[i]))
-            })
+        ERROR_KEYS.iter().find(|(k, _)| *k == key).map(|(_, c)| *c).or_else(|| {
+            SPECS
+                .iter()
+                .position(|s| s.name == key)
+                .map(|i| core::slice::from_ref(&Param::ALL[i]))
+        })
     }
 }
 
@@ -554,18 +539,12 @@ mod tests {
             for (j, p) in comps.iter().enumerate() {
                 seen[p.index()] += 1;
                 assert_eq!(p.spec().key, *key);
-                assert_eq!(
-                    p.spec().component,
-                    if comps.len() == 1 { None } else { Some(j) }
-                );
+                assert_eq!(p.spec().component, if comps.len() == 1 { None } else { Some(j) });
             }
         }
         assert!(seen.iter().all(|&n| n == 1));
         // Vector keys are stored contiguously, so si3 reads the right components.
-        assert_eq!(
-            Param::BoresightYaw.index(),
-            Param::BoresightRoll.index() + 2
-        );
+        assert_eq!(Param::BoresightYaw.index(), Param::BoresightRoll.index() + 2);
     }
 
     #[test]

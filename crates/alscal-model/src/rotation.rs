@@ -143,11 +143,7 @@ mod tests {
         let q = core::f64::consts::FRAC_PI_2;
         let y = nalgebra::Vector3::y();
         assert_relative_eq!(rx(q) * y, nalgebra::Vector3::z(), epsilon = 1e-15);
-        assert_relative_eq!(
-            ry(q) * nalgebra::Vector3::z(),
-            nalgebra::Vector3::x(),
-            epsilon = 1e-15
-        );
+        assert_relative_eq!(ry(q) * nalgebra::Vector3::z(), nalgebra::Vector3::x(), epsilon = 1e-15);
         assert_relative_eq!(rz(q) * nalgebra::Vector3::x(), y, epsilon = 1e-15);
     }
 
@@ -155,11 +151,7 @@ mod tests {
     fn derivatives_match_central_differences() {
         let h = 1e-6;
         for &a in &[0.0, 0.3, -2.0] {
-            for (f, df) in [
-                (rx as fn(f64) -> _, drx as fn(f64) -> _),
-                (ry, dry),
-                (rz, drz),
-            ] {
+            for (f, df) in [(rx as fn(f64) -> _, drx as fn(f64) -> _), (ry, dry), (rz, drz)] {
                 let fd = (f(a + h) - f(a - h)) / (2.0 * h);
                 assert_relative_eq!(fd, df(a), epsilon = 1e-9);
             }

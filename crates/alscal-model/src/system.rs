@@ -40,9 +40,6 @@ impl Default for Vector<Body> {
 impl SystemModel {
     /// The same system with other error values.
     pub fn with_errors(&self, errors: ErrorParams) -> Self {
-        Self {
-            errors,
-            ..self.clone()
-        }
+        Self { errors, ..self.clone() }
     }
 }

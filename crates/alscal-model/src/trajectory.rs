@@ -146,10 +146,7 @@ impl Trajectory {
     }
     /// First and last epoch times.
     pub fn span(&self) -> (f64, f64) {
-        (
-            self.samples[0].time,
-            self.samples[self.samples.len() - 1].time,
-        )
+        (self.samples[0].time, self.samples[self.samples.len() - 1].time)
     }
 
     /// The segment `i` with `tᵢ ≤ t ≤ tᵢ₊₁`, trying `hint` and its successor before a binary search.
@@ -160,11 +157,7 @@ impl Trajectory {
         // Written so that NaN fails the test and reports as outside.
         if !(t >= s[0].time && t <= s[n - 1].time) {
             let (start, end) = self.span();
-            return Err(ModelError::OutsideTrajectory {
-                time: t,
-                start,
-                end,
-            });
+            return Err(ModelError::OutsideTrajectory { time: t, start, end });
         }
         if hint + 1 < n && s[hint].time <= t && t <= s[hint + 1].time {
             return Ok(hint);
@@ -287,12 +280,7 @@ mod tests {
 
     #[test]
     fn exact_at_epochs_and_linear_between() {
-        let t = Trajectory::new(vec![
-            sample(10.0, 30.0),
-            sample(11.0, 40.0),
-            sample(12.0, 45.0),
-        ])
-        .unwrap();
+        let t = Trajectory::new(vec![sample(10.0, 30.0), sample(11.0, 40.0), sample(12.0, 45.0)]).unwrap();
         for s in t.samples() {
             let p = t.interpolate(s.time).unwrap();
             assert_relative_eq!(p.position.height, s.height, epsilon = 1e-9);
@@ -350,11 +338,7 @@ mod tests {
         let dr = (p1.attitude.m - p0.attitude.m) / (2.0 * h);
         let expected = pc.attitude.m * r.omega_body.cross_matrix();
         assert_relative_eq!(dr, expected, epsilon = 1e-8);
-        assert_relative_eq!(
-            r.lon,
-            (p1.position.lon - p0.position.lon) / (2.0 * h),
-            epsilon = 1e-10
-        );
+        assert_relative_eq!(r.lon, (p1.position.lon - p0.position.lon) / (2.0 * h), epsilon = 1e-10);
     }
 
     #[test]
@@ -365,10 +349,6 @@ mod tests {
         b.lon = (-179.9f64).to_radians();
         let t = Trajectory::new(vec![a, b]).unwrap();
         let p = t.interpolate(0.5).unwrap();
-        assert_relative_eq!(
-            wrap_pi(p.position.lon).abs(),
-            core::f64::consts::PI,
-            epsilon = 1e-12
-        );
+        assert_relative_eq!(wrap_pi(p.position.lon).abs(), core::f64::consts::PI, epsilon = 1e-12);
     }
 }
