@@ -1,0 +1,43 @@
+//! Criterion benchmark of the sensitivity kernel: for every one of the 21 parameter components,
+//! the exact displacement (perturbed equation) and the first-order one (analytic Jacobian), in
+//! east/north/up, accumulated into the survey statistics, over 1 million pulses of a nominal strip
+//! (1000 m, ±30°), on all cores. The target is 2 million points per second on 2 cores;
+//! criterion prints the throughput in elements (points) per second.
+use alscal_model::prelude::*;
+use alscal_sensitivity::analysis::SensitivityAnalysis;
+use alscal_sensitivity::budget::ErrorBudget;
+use alscal_sensitivity::design::NominalStrip;
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+fn bench(c: &mut Criterion) {
+    let strip = NominalStrip {
+        length: 600.0,
+        ..Default::default()
+    };
+    let mut system = SystemModel {
+        lever_arm_scanner: Vector::new(0.2, -0.1, 0.4),
+        ..Default::default()
+    };
+    system.errors[Param::BoresightRoll] = 0.01;
+    let trajectory = strip.trajectory().unwrap();
+    let measurements = strip.measurements(&system, &trajectory).unwrap();
+    let measurements = &measurements[..1_000_000.min(measurements.len())];
+    let strips: Vec<u32> = (0..measurements.len()).map(|i| (i / 250_000) as u32).collect();
+    let budget = ErrorBudget::seed();
+    let mut g = c.benchmark_group("sensitivity_kernel");
+    g.throughput(Throughput::Elements(measurements.len() as u64));
+    g.sample_size(10);
+    g.bench_function("all_components_1M_points", |b| {
+        b.iter(|| {
+            let mut a = SensitivityAnalysis::new(&system, &budget, &trajectory);
+            for (ms, ss) in measurements.chunks(1 << 16).zip(strips.chunks(1 << 16)) {
+                a.add_chunk(ms, Some(ss), None).unwrap();
+            }
+            a.finish().unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,983 @@
+//! Correlation analysis of a calibration design, and the choice of the parameters to estimate
+//! (the seed's conclusion: "large sensitivity and low correlation"; MODEL.md sections 6 and 7).
+//!
+//! # The design and its normal matrix
+//!
+//! A [`CalibrationDesign`] is a set of strips ([`NominalStrip`]), planar patches of any slope and
+//! aspect (flat ground, roofs) and control points. Each strip's pulses are intersected with the
+//! patches; on each patch seen from each strip `observations_per_patch` pulses, spread evenly, give
+//! a **point-to-plane** observation `nᵀ P*` with standard deviation `sigma_plane`; a control point
+//! seen from a strip gives three observations (east, north, up of the pulse nearest to it) with
+//! `sigma_control`. Their rows are `nᵀ J`, with `J` the analytic Jacobian
+//! ([`alscal_model::jacobian`]), and the normal matrix is `N = Σ aᵀ a / σ²`. The planes are taken
+//! as known (surveyed), so the analysis is of the parameters alone.
+//!
+//! # Parameters the equations make identical (MODEL.md section 7)
+//!
+//! These are merged into one combined parameter before anything else, never offered twice:
+//!
+//! - `boresight.roll` and `scan_angle_offset` when the mounting keeps the scanner's x axis along
+//!   the body's (`R_LN e_x = ±e_x`): the combination `boresight.roll ∓ scan_angle_offset`;
+//! - `boresight.pitch` and `scan_plane_tilt` when `R_LN e_y = ±e_y`: `boresight.pitch ± scan_plane_tilt`;
+//! - `lever_arm_scanner` and `lever_arm_antenna`: they enter the equation only as `Δa_L − Δa_G`
+//!   (for an IMU trajectory, MODEL.md section 7; the model's equation treats an antenna trajectory
+//!   the same way), three combined components `lever_arm_scanner.x-lever_arm_antenna.x` etc.
+//!
+//! A combined parameter's column is its first member's, its typical size the root sum of squares of
+//! its members'. Other dependencies (in level flight a vertical lever arm and `gnss_bias_ned.d`,
+//! `boresight.yaw` and `ins_attitude.d`) depend on the design; they are found numerically as the
+//! near-zero eigenvalues of the normal matrix scaled to unit diagonal, and reported with the
+//! parameters that make them up.
+//!
+//! # The recommendation procedure
+//!
+//! Parameters are measured in units of their typical size (so a standard deviation of 1 means
+//! "the design determines it no better than its typical error").
+//!
+//! 1. **Sensitivity** of each candidate: the RMS over the design's observations of the change its
+//!    typical error causes along the observation directions, metres.
+//! 2. Candidates are considered in decreasing sensitivity. A candidate `k` is **added** to the
+//!    selected set `S` when, estimating `S ∪ {k}` together, every parameter's standard deviation
+//!    stays below `max_sigma_ratio` times its typical size (default 0.3) and the condition number
+//!    of the unit-diagonal normal matrix stays below 10¹⁰ (a numerical safeguard).
+//! 3. Otherwise `k` is **excluded**, and the reason is found: a (near-)singular normal matrix names
+//!    the selected parameters in the null direction; otherwise the selected parameter with the
+//!    largest correlation with `k` is its partner. If the largest correlation is below 0.9 the
+//!    parameter is only weakly determined. The explanation says what to fly or measure to separate
+//!    them (a second altitude when one effect grows with range and the other does not; sloped
+//!    surfaces or a wider field of view when both are vertical offsets near nadir; opposite and
+//!    crossing strips when both are shifts or rotations about the same axis).
+//!
+//! Correlation alone never excludes a parameter: a correlated parameter whose standard deviation is
+//! small is kept (leaving it out would bias the others, MODEL.md section 7), and such pairs are
+//! listed as `correlated_but_kept`.
+
+use crate::design::NominalStrip;
+use crate::error::SensitivityError;
+use alscal_model::frames::{Ecef, Vector};
+use alscal_model::geodesy::{geodetic_to_ecef, r_ecef_enu, Geodetic};
+use alscal_model::georef::Georeferencer;
+use alscal_model::jacobian::JacobianEvaluator;
+use alscal_model::params::{Param, N_PARAMS};
+use alscal_model::system::SystemModel;
+use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The full 21 × 21 normal matrix, written units.
+pub type NormalMatrix = SMatrix<f64, N_PARAMS, N_PARAMS>;
+
+/// Where the design's local east/north/up coordinates start.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Origin {
+    /// Latitude, degrees.
+    pub lat: f64,
+    /// Longitude, degrees.
+    pub lon: f64,
+    /// Ellipsoidal height of the ground, metres.
+    pub ground_height: f64,
+}
+
+impl Default for Origin {
+    fn default() -> Self {
+        let s = NominalStrip::default();
+        Self {
+            lat: s.lat,
+            lon: s.lon,
+            ground_height: s.ground_height,
+        }
+    }
+}
+
+/// A planar patch: a square of side `size` centred at (`east`, `north`, `height`) metres from the
+/// origin (height above the ground), sloping by `slope` degrees towards the azimuth `aspect`.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Patch {
+    /// East of the origin, metres.
+    pub east: f64,
+    /// North of the origin, metres.
+    pub north: f64,
+    /// Height of the centre above the ground, metres.
+    #[serde(default)]
+    pub height: f64,
+    /// Side of the square, metres (horizontal projection for a sloped patch is smaller).
+    pub size: f64,
+    /// Slope, degrees (0: horizontal).
+    #[serde(default)]
+    pub slope: f64,
+    /// Azimuth the slope faces (downhill), degrees clockwise from north.
+    #[serde(default)]
+    pub aspect: f64,
+}
+
+/// A control point (a target identifiable in the point cloud), metres from the origin.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlPoint {
+    /// East of the origin, metres.
+    pub east: f64,
+    /// North of the origin, metres.
+    pub north: f64,
+    /// Height above the ground, metres.
+    #[serde(default)]
+    pub height: f64,
+}
+
+/// A calibration design: strips, planar patches, control points and the observation accuracy.
+///
+/// As TOML (every strip key is a [`NominalStrip`] field; the strips' `lat`, `lon` and
+/// `ground_height` are taken from `[origin]`):
+///
+/// ```toml
+/// sigma_plane = 0.05            # m, point-to-plane observation
+/// sigma_control = 0.03          # m, per control-point coordinate
+/// observations_per_patch = 200  # per patch and strip
+/// max_sigma_ratio = 0.3         # recommend while σ ≤ 0.3 × typical
+/// [origin]
+/// lat = 37.5
+/// lon = 127.0
+/// [[strips]]
+/// flying_height = 1000.0
+/// heading = 0.0
+/// fov = 60.0
+/// [[strips]]
+/// flying_height = 1000.0
+/// heading = 180.0
+/// [[patches]]                   # a roof
+/// east = 100.0
+/// north = 0.0
+/// height = 8.0
+/// size = 20.0
+/// slope = 30.0
+/// aspect = 90.0
+/// [[control_points]]
+/// east = -50.0
+/// north = 20.0
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationDesign {
+    /// The origin of patch and control-point coordinates, and the strips' centre.
+    #[serde(default)]
+    pub origin: Origin,
+    /// The strips flown.
+    #[serde(default)]
+    pub strips: Vec<NominalStrip>,
+    /// The planar patches.
+    #[serde(default)]
+    pub patches: Vec<Patch>,
+    /// The control points.
+    #[serde(default)]
+    pub control_points: Vec<ControlPoint>,
+    /// Standard deviation of a point-to-plane observation, metres.
+    #[serde(default = "default_sigma_plane")]
+    pub sigma_plane: f64,
+    /// Standard deviation of a control-point coordinate, metres.
+    #[serde(default = "default_sigma_control")]
+    pub sigma_control: f64,
+    /// Point-to-plane observations per patch and strip.
+    #[serde(default = "default_observations")]
+    pub observations_per_patch: usize,
+    /// A parameter is recommended while its standard deviation is at most this times its typical size.
+    #[serde(default = "default_ratio")]
+    pub max_sigma_ratio: f64,
+}
+
+fn default_sigma_plane() -> f64 {
+    0.05
+}
+fn default_sigma_control() -> f64 {
+    0.03
+}
+fn default_observations() -> usize {
+    200
+}
+fn default_ratio() -> f64 {
+    0.3
+}
+
+impl CalibrationDesign {
+    /// A usual calibration flight over a test site at `strip`'s height, speed and field of view:
+    /// four strips at that height (north and south over the same line, north again half a swath to
+    /// the east, east across them), one strip north at twice the height, and as patches flat
+    /// ground tiles and gable-roof faces sloping 30° towards the four compass points, spread across
+    /// the swath (after the usual practice: several strips in both directions, two altitudes,
+    /// sloped roofs; MODEL.md section 7).
+    pub fn standard(strip: &NominalStrip) -> Self {
+        let swath = 2.0 * strip.flying_height * (0.5 * strip.fov.to_radians()).tan();
+        let half = 0.5 * swath;
+        let length = strip.length.max(2.0 * swath).min(4000.0);
+        let base = NominalStrip {
+            length,
+            cross_offset: 0.0,
+            ..*strip
+        };
+        let strips = vec![
+            NominalStrip { heading: 0.0, ..base },
+            NominalStrip { heading: 180.0, ..base },
+            NominalStrip {
+                heading: 0.0,
+                cross_offset: half,
+                ..base
+            },
+            NominalStrip { heading: 90.0, ..base },
+            NominalStrip {
+                heading: 0.0,
+                flying_height: 2.0 * strip.flying_height,
+                ..base
+            },
+        ];
+        let mut patches = Vec::new();
+        let size = (0.08 * swath).clamp(5.0, 50.0);
+        for (i, x) in [-0.7, -0.35, 0.0, 0.35, 0.7].iter().enumerate() {
+            let east = x * half;
+            patches.push(Patch {
+                east,
+                north: -0.25 * length * 0.5,
+                height: 0.0,
+                size: 2.0 * size,
+                slope: 0.0,
+                aspect: 0.0,
+            });
+            patches.push(Patch {
+                east,
+                north: 0.25 * length * 0.5,
+                height: 6.0,
+                size,
+                slope: 30.0,
+                aspect: 90.0 * (i % 4) as f64,
+            });
+            patches.push(Patch {
+                east,
+                north: 0.5 * length * 0.5,
+                height: 6.0,
+                size,
+                slope: 30.0,
+                aspect: 90.0 * ((i + 2) % 4) as f64,
+            });
+        }
+        Self {
+            origin: Origin {
+                lat: strip.lat,
+                lon: strip.lon,
+                ground_height: strip.ground_height,
+            },
+            strips,
+            patches,
+            control_points: Vec::new(),
+            sigma_plane: default_sigma_plane(),
+            sigma_control: default_sigma_control(),
+            observations_per_patch: default_observations(),
+            max_sigma_ratio: default_ratio(),
+        }
+    }
+
+    /// Reads a design TOML file (unknown keys are errors).
+    pub fn from_path(path: &Path) -> Result<Self, SensitivityError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SensitivityError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_toml_str(&text).map_err(|e| match e {
+            SensitivityError::Design { message, .. } => SensitivityError::Design {
+                path: Some(path.to_owned()),
+                message,
+            },
+            other => other,
+        })
+    }
+
+    /// Parses a design from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, SensitivityError> {
+        let d: Self = toml::from_str(text).map_err(|e| SensitivityError::Design {
+            path: None,
+            message: e.to_string(),
+        })?;
+        let bad = |message: String| SensitivityError::Design { path: None, message };
+        if d.strips.is_empty() {
+            return Err(bad("at least one [[strips]] is needed".into()));
+        }
+        if d.patches.is_empty() && d.control_points.is_empty() {
+            return Err(bad("at least one [[patches]] or [[control_points]] is needed".into()));
+        }
+        for (name, v) in [
+            ("sigma_plane", d.sigma_plane),
+            ("sigma_control", d.sigma_control),
+            ("max_sigma_ratio", d.max_sigma_ratio),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(format!("{name} must be positive, got {v}")));
+            }
+        }
+        if d.observations_per_patch == 0 {
+            return Err(bad("observations_per_patch must be at least 1".into()));
+        }
+        for (i, p) in d.patches.iter().enumerate() {
+            if !(p.size > 0.0 && p.slope.abs() < 89.0) {
+                return Err(bad(format!(
+                    "patch {}: size must be positive and |slope| below 89°",
+                    i + 1
+                )));
+            }
+        }
+        Ok(d)
+    }
+
+    fn strip_at_origin(&self, s: &NominalStrip) -> NominalStrip {
+        NominalStrip {
+            lat: self.origin.lat,
+            lon: self.origin.lon,
+            ground_height: self.origin.ground_height,
+            ..*s
+        }
+    }
+
+    /// Builds the normal matrix of the design for `system` (all 21 components, written units).
+    pub fn normal_matrix(&self, system: &SystemModel) -> Result<DesignNormals, SensitivityError> {
+        let o = Geodetic::from_degrees(self.origin.lat, self.origin.lon, self.origin.ground_height);
+        let origin = geodetic_to_ecef(&o);
+        let enu = r_ecef_enu(o.lat, o.lon).m;
+        let to_ecef = enu.transpose();
+        struct Surface {
+            centre: Vector3<f64>,
+            normal: Vector3<f64>,
+            axes: [Vector3<f64>; 2],
+            half: f64,
+            control: bool,
+        }
+        let mut surfaces = Vec::new();
+        for p in &self.patches {
+            let (sa, ca) = p.aspect.to_radians().sin_cos();
+            let (ss, cs) = p.slope.to_radians().sin_cos();
+            let n = Vector3::new(ss * sa, ss * ca, cs);
+            let strike = Vector3::new(ca, -sa, 0.0);
+            let dip = n.cross(&strike);
+            surfaces.push(Surface {
+                centre: origin.v + to_ecef * Vector3::new(p.east, p.north, p.height),
+                normal: to_ecef * n,
+                axes: [to_ecef * strike, to_ecef * dip],
+                half: 0.5 * p.size,
+                control: false,
+            });
+        }
+        for c in &self.control_points {
+            surfaces.push(Surface {
+                centre: origin.v + to_ecef * Vector3::new(c.east, c.north, c.height),
+                normal: to_ecef * Vector3::z(),
+                axes: [to_ecef * Vector3::x(), to_ecef * Vector3::y()],
+                half: 1.0,
+                control: true,
+            });
+        }
+        let geo = Georeferencer::new(system);
+        let jac = JacobianEvaluator::new(system);
+        let mut normal = NormalMatrix::zeros();
+        let mut sum_sq = [0.0; N_PARAMS];
+        let mut observations = 0usize;
+        let mut seen = vec![0usize; surfaces.len()];
+        for strip in &self.strips {
+            let strip = self.strip_at_origin(strip);
+            let traj = strip.trajectory()?;
+            // Hits per surface: (time, scan angle, range, distance from the centre).
+            let mut hits: Vec<Vec<(f64, f64, f64, f64)>> = vec![Vec::new(); surfaces.len()];
+            let n = strip.pulse_count();
+            let mut hint = 0;
+            for i in 0..n {
+                let t = i as f64 / strip.pulse_rate;
+                let alpha = strip.scan_angle(t);
+                let pose = traj
+                    .interpolate_hinted(t + geo.time_offset, &mut hint)
+                    .map_err(|source| SensitivityError::Measurement {
+                        index: i,
+                        time: t,
+                        source,
+                    })?;
+                let a: Vector<Ecef> = geo.point_at_pose(&pose, 0.0, alpha);
+                let u = geo.point_at_pose(&pose, 1.0, alpha) - a;
+                let mut best: Option<(usize, f64, f64)> = None;
+                for (k, s) in surfaces.iter().enumerate() {
+                    let denom = s.normal.dot(&u.v);
+                    if denom.abs() < 1e-9 {
+                        continue;
+                    }
+                    let rho = s.normal.dot(&(s.centre - a.v)) / denom;
+                    if rho <= 0.0 || best.is_some_and(|b| rho >= b.1) {
+                        continue;
+                    }
+                    let x = a.v + u.v * rho - s.centre;
+                    let (x0, x1) = (x.dot(&s.axes[0]), x.dot(&s.axes[1]));
+                    if x0.abs() <= s.half && x1.abs() <= s.half {
+                        best = Some((k, rho, x0.hypot(x1)));
+                    }
+                }
+                if let Some((k, rho, dist)) = best {
+                    hits[k].push((t, alpha, rho, dist));
+                }
+            }
+            for (k, h) in hits.iter().enumerate() {
+                if h.is_empty() {
+                    continue;
+                }
+                seen[k] += 1;
+                let s = &surfaces[k];
+                let chosen: Vec<(f64, f64, f64, f64)> = if s.control {
+                    vec![*h.iter().min_by(|a, b| a.3.total_cmp(&b.3)).expect("non-empty")]
+                } else {
+                    let m = self.observations_per_patch.min(h.len());
+                    (0..m).map(|j| h[j * h.len() / m]).collect()
+                };
+                for (t, alpha, rho, _) in chosen {
+                    let pose = traj
+                        .interpolate(t + geo.time_offset)
+                        .expect("inside: interpolated above");
+                    let rate = traj.rate(t + geo.time_offset).expect("inside");
+                    let pj = jac.at_pose(&pose, &rate, rho, alpha);
+                    let (dirs, sigma): (Matrix3<f64>, f64) = if s.control {
+                        (enu, self.sigma_control)
+                    } else {
+                        (
+                            Matrix3::from_rows(&[
+                                s.normal.transpose(),
+                                Vector3::zeros().transpose(),
+                                Vector3::zeros().transpose(),
+                            ]),
+                            self.sigma_plane,
+                        )
+                    };
+                    let rows = if s.control { 3 } else { 1 };
+                    for r in 0..rows {
+                        let a = dirs.row(r) * pj.columns; // 1 × 21
+                        let w = 1.0 / (sigma * sigma);
+                        normal += a.transpose() * a * w;
+                        for (q, v) in a.iter().enumerate() {
+                            sum_sq[q] += v * v;
+                        }
+                        observations += 1;
+                    }
+                }
+            }
+        }
+        Ok(DesignNormals {
+            normal,
+            sum_sq,
+            observations,
+            surfaces_seen: seen,
+        })
+    }
+}
+
+/// The normal matrix of a design and the counts behind it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignNormals {
+    /// `Σ aᵀ a / σ²`, written units.
+    pub normal: NormalMatrix,
+    /// `Σ a_k²` per component (unweighted), for the sensitivities.
+    pub sum_sq: [f64; N_PARAMS],
+    /// Number of scalar observations.
+    pub observations: usize,
+    /// For each patch then control point, the number of strips that see it.
+    pub surfaces_seen: Vec<usize>,
+}
+
+/// How a parameter's effect behaves, for explanations.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum Effect {
+    /// A constant shift of the point (lever arms, GNSS bias).
+    Offset,
+    /// A constant change of range.
+    RangeOffset,
+    /// A change proportional to range.
+    RangeScale,
+    /// A rotation of the beam: grows with range.
+    Rotation,
+    /// A clock offset: a shift along the motion.
+    Timing,
+}
+
+fn effect(p: Param) -> Effect {
+    match p {
+        Param::RangeBias => Effect::RangeOffset,
+        Param::RangeScalePpm => Effect::RangeScale,
+        Param::ScanAngleOffset
+        | Param::ScanAngleScalePpm
+        | Param::ScanPlaneTilt
+        | Param::BoresightRoll
+        | Param::BoresightPitch
+        | Param::BoresightYaw
+        | Param::InsAttitudeN
+        | Param::InsAttitudeE
+        | Param::InsAttitudeD => Effect::Rotation,
+        Param::LeverArmScannerX
+        | Param::LeverArmScannerY
+        | Param::LeverArmScannerZ
+        | Param::LeverArmAntennaX
+        | Param::LeverArmAntennaY
+        | Param::LeverArmAntennaZ
+        | Param::GnssBiasN
+        | Param::GnssBiasE
+        | Param::GnssBiasD => Effect::Offset,
+        Param::TimeOffset => Effect::Timing,
+    }
+}
+
+/// One candidate parameter: a component or an exact combination of components (MODEL.md section 7).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Candidate {
+    /// Its name: the component's, or the members' joined by `+`/`-` (`boresight.roll-scan_angle_offset`).
+    pub name: String,
+    /// Members and their coefficients in the combination.
+    pub members: Vec<(String, f64)>,
+    /// Unit.
+    pub unit: String,
+    /// Typical size (root sum of squares of the members').
+    pub typical: f64,
+    /// RMS over the observations of the change its typical error causes, metres.
+    pub sensitivity: f64,
+    /// Why components were merged, for combined parameters.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub merged_because: Option<String>,
+    #[serde(skip)]
+    representative: Param,
+}
+
+/// A numerically detected dependency: a near-zero eigenvalue of the unit-diagonal normal matrix.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Dependency {
+    /// The eigenvalue (the largest is of order the number of candidates).
+    pub eigenvalue: f64,
+    /// The candidates in the null direction and their weights.
+    pub parameters: Vec<(String, f64)>,
+}
+
+/// A candidate left out of the recommendation, and why.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Exclusion {
+    /// The candidate.
+    pub name: String,
+    /// The selected parameter it cannot be told from, when there is one.
+    pub partner: Option<String>,
+    /// Its correlation with the partner when estimated together with the selected set.
+    pub correlation: Option<f64>,
+    /// Its standard deviation over its typical size when added (∞ when not determined).
+    pub sigma_ratio: f64,
+    /// The explanation, in surveyor terms.
+    pub reason: String,
+}
+
+/// A recommended parameter and how well the design determines it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Recommended {
+    /// The candidate.
+    pub name: String,
+    /// Its standard deviation in this design, in its unit.
+    pub sigma: f64,
+    /// Its typical size.
+    pub typical: f64,
+}
+
+/// The result of a correlation analysis (serialised as `correlation.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CorrelationReport {
+    /// Scalar observations in the design.
+    pub observations: usize,
+    /// For each patch then control point, the number of strips that see it.
+    pub surfaces_seen: Vec<usize>,
+    /// The candidates (merged set), in registry order of their first member.
+    pub candidates: Vec<Candidate>,
+    /// Correlation of the candidates' estimates (from the pseudo-inverse of the normal matrix;
+    /// `null` for a candidate the observations do not see). Rows and columns as `candidates`.
+    pub correlation: Vec<Vec<Option<f64>>>,
+    /// Eigenvalues (= singular values) of the normal matrix scaled to unit diagonal, descending.
+    pub singular_values: Vec<f64>,
+    /// Their ratio, largest over smallest (∞ for a singular design, serialised as `null`).
+    pub condition_number: Option<f64>,
+    /// Near-singular directions: combinations the design cannot determine.
+    pub dependencies: Vec<Dependency>,
+    /// The recommended parameters, in the order chosen.
+    pub recommended: Vec<Recommended>,
+    /// The excluded ones, with reasons.
+    pub excluded: Vec<Exclusion>,
+    /// Recommended pairs that are strongly correlated (|r| > 0.9) but both well determined.
+    pub correlated_but_kept: Vec<(String, String, f64)>,
+    /// The threshold used: σ ≤ this × typical.
+    pub max_sigma_ratio: f64,
+    #[serde(skip)]
+    scaled: DMatrix<f64>,
+}
+
+const NUMERICAL_CONDITION_LIMIT: f64 = 1e10;
+const DEPENDENCY_EIGENVALUE: f64 = 1e-8;
+
+/// The candidates for a system: every component, with the exact identities of MODEL.md section 7 merged.
+pub fn candidates(system: &SystemModel, typical: &[f64; N_PARAMS]) -> Vec<Candidate> {
+    let r_ln = system.mounting.matrix();
+    let mut merged: [Option<(Param, f64, String)>; N_PARAMS] = Default::default();
+    // R_LN e_x = ±e_x: scan_angle_offset is −(±1) times boresight.roll.
+    if (r_ln[(0, 0)].abs() - 1.0).abs() < 1e-12 {
+        let s = r_ln[(0, 0)].signum();
+        merged[Param::ScanAngleOffset.index()] = Some((
+            Param::BoresightRoll,
+            -s,
+            "the scanner's x axis is along the body's: a scan-angle offset is a boresight roll (MODEL.md section 7)"
+                .into(),
+        ));
+    }
+    if (r_ln[(1, 1)].abs() - 1.0).abs() < 1e-12 {
+        let s = r_ln[(1, 1)].signum();
+        merged[Param::ScanPlaneTilt.index()] = Some((
+            Param::BoresightPitch,
+            s,
+            "the scanner's y axis is along the body's: a scan-plane tilt is a boresight pitch (MODEL.md section 7)"
+                .into(),
+        ));
+    }
+    for k in 0..3 {
+        merged[Param::LeverArmAntennaX.index() + k] = Some((
+            Param::ALL[Param::LeverArmScannerX.index() + k],
+            -1.0,
+            "the lever arms enter only as their difference Δa_L − Δa_G (MODEL.md section 7)".into(),
+        ));
+    }
+    let mut out: Vec<Candidate> = Vec::new();
+    for p in Param::ALL {
+        if merged[p.index()].is_some() {
+            continue;
+        }
+        let mut members = vec![(p.name().to_string(), 1.0)];
+        let mut name = p.name().to_string();
+        let mut t2 = typical[p.index()].powi(2);
+        let mut because = None;
+        for q in Param::ALL {
+            if let Some((rep, coeff, why)) = &merged[q.index()] {
+                if *rep == p {
+                    members.push((q.name().to_string(), *coeff));
+                    name.push(if *coeff > 0.0 { '+' } else { '-' });
+                    name.push_str(q.name());
+                    t2 += typical[q.index()].powi(2);
+                    because = Some(why.clone());
+                }
+            }
+        }
+        out.push(Candidate {
+            name,
+            members,
+            unit: p.unit().symbol().to_string(),
+            typical: t2.sqrt(),
+            sensitivity: 0.0,
+            merged_because: because,
+            representative: p,
+        });
+    }
+    out
+}
+
+/// Runs the correlation analysis and the recommendation procedure on a design's normal matrix.
+pub fn analyse_design(
+    system: &SystemModel,
+    typical: &[f64; N_PARAMS],
+    normals: &DesignNormals,
+    max_sigma_ratio: f64,
+) -> CorrelationReport {
+    let mut cands = candidates(system, typical);
+    let m = cands.len();
+    // Scaled normal matrix: parameters in units of their typical size.
+    let mut scaled = DMatrix::zeros(m, m);
+    for (i, ci) in cands.iter().enumerate() {
+        for (j, cj) in cands.iter().enumerate() {
+            scaled[(i, j)] =
+                normals.normal[(ci.representative.index(), cj.representative.index())] * ci.typical * cj.typical;
+        }
+    }
+    let nobs = normals.observations.max(1) as f64;
+    for c in cands.iter_mut() {
+        c.sensitivity = (normals.sum_sq[c.representative.index()] / nobs).sqrt() * c.typical;
+    }
+    let all: Vec<usize> = (0..m).collect();
+    let full = Solved::new(&scaled, &all);
+    let correlation = (0..m)
+        .map(|i| (0..m).map(|j| full.correlation(i, j)).collect())
+        .collect();
+    let mut singular_values = full.eigenvalues.clone();
+    singular_values.sort_by(|a, b| b.total_cmp(a));
+    let condition_number = full.condition();
+    let dependencies = full
+        .null_directions(DEPENDENCY_EIGENVALUE)
+        .into_iter()
+        .map(|(ev, v)| Dependency {
+            eigenvalue: ev,
+            parameters: v
+                .iter()
+                .enumerate()
+                .filter(|(_, w)| w.abs() > 0.1)
+                .map(|(i, w)| (cands[full.index[i]].name.clone(), *w))
+                .collect(),
+        })
+        .collect();
+
+    // Forward selection in decreasing sensitivity.
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| cands[b].sensitivity.total_cmp(&cands[a].sensitivity).then(a.cmp(&b)));
+    let mut selected: Vec<usize> = Vec::new();
+    let mut excluded = Vec::new();
+    for &k in &order {
+        let c = &cands[k];
+        if scaled[(k, k)] <= 0.0 {
+            excluded.push(Exclusion {
+                name: c.name.clone(),
+                partner: None,
+                correlation: None,
+                sigma_ratio: f64::INFINITY,
+                reason: "the design's observations do not see it at all: add sloped surfaces seen from \
+                         strips in several directions, or control points"
+                    .into(),
+            });
+            continue;
+        }
+        let mut trial = selected.clone();
+        trial.push(k);
+        let s = Solved::new(&scaled, &trial);
+        let kk = trial.len() - 1;
+        let ratios: Vec<f64> = (0..trial.len()).map(|i| s.sigma(i)).collect();
+        let worst = ratios.iter().cloned().fold(0.0, f64::max);
+        let cond_ok = s.condition().is_some_and(|c| c < NUMERICAL_CONDITION_LIMIT);
+        if cond_ok && worst <= max_sigma_ratio {
+            selected.push(k);
+            continue;
+        }
+        // Why not: the null direction, or the most correlated selected parameter.
+        let null = s.null_directions(1e-10);
+        let (partner, corr) = if let Some((_, v)) = null.first() {
+            let p = (0..kk)
+                .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+                .filter(|&a| v[a].abs() > 0.05);
+            (p, None)
+        } else {
+            let p = (0..kk).max_by(|&a, &b| {
+                s.correlation(kk, a)
+                    .unwrap_or(0.0)
+                    .abs()
+                    .total_cmp(&s.correlation(kk, b).unwrap_or(0.0).abs())
+            });
+            (p, p.and_then(|a| s.correlation(kk, a)))
+        };
+        let ratio_k = ratios[kk];
+        let sensitivity_mm = c.sensitivity * 1000.0;
+        let reason = match (partner, corr) {
+            (Some(a), corr) if corr.is_none_or(|r| r.abs() > 0.9) => {
+                let pa = &cands[trial[a]];
+                let what = match corr {
+                    Some(r) => format!("correlation {r:.4}"),
+                    None => "exactly dependent in this design".to_string(),
+                };
+                format!(
+                    "not separable from {} in this design ({what}; σ would be {:.2} × its typical size): {}",
+                    pa.name,
+                    ratio_k.min(1e9),
+                    advice(c.representative, pa.representative)
+                )
+            }
+            _ if !ratio_k.is_finite() || ratio_k > 1e6 => format!(
+                "not determined by this design (its typical error moves the observations by {sensitivity_mm:.1} mm RMS): \
+                 add sloped surfaces seen from strips in several directions, or control points"
+            ),
+            _ => format!(
+                "too weakly determined in this design (σ = {:.2} × its typical size; it moves the observations by \
+                 {sensitivity_mm:.1} mm RMS): more patches under the swath edges, more strips or control points",
+                ratio_k
+            ),
+        };
+        excluded.push(Exclusion {
+            name: c.name.clone(),
+            partner: partner.map(|a| cands[trial[a]].name.clone()),
+            correlation: corr,
+            sigma_ratio: if ratio_k.is_finite() { ratio_k } else { f64::INFINITY },
+            reason,
+        });
+    }
+    let final_solve = Solved::new(&scaled, &selected);
+    let recommended = selected
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| Recommended {
+            name: cands[k].name.clone(),
+            sigma: final_solve.sigma(i) * cands[k].typical,
+            typical: cands[k].typical,
+        })
+        .collect();
+    let mut correlated_but_kept = Vec::new();
+    for i in 0..selected.len() {
+        for j in i + 1..selected.len() {
+            if let Some(r) = final_solve.correlation(i, j) {
+                if r.abs() > 0.9 {
+                    correlated_but_kept.push((cands[selected[i]].name.clone(), cands[selected[j]].name.clone(), r));
+                }
+            }
+        }
+    }
+    CorrelationReport {
+        observations: normals.observations,
+        surfaces_seen: normals.surfaces_seen.clone(),
+        candidates: cands,
+        correlation,
+        singular_values,
+        condition_number,
+        dependencies,
+        recommended,
+        excluded,
+        correlated_but_kept,
+        max_sigma_ratio,
+        scaled,
+    }
+}
+
+fn advice(k: Param, partner: Param) -> &'static str {
+    use Effect::*;
+    let (a, b) = (effect(k), effect(partner));
+    let pair = |x: Effect, y: Effect| (a == x && b == y) || (a == y && b == x);
+    if pair(RangeOffset, Offset) {
+        "on flat ground seen near nadir both move points vertically: add sloped roofs seen from several directions, or widen the field of view"
+    } else if pair(Rotation, Offset) || pair(RangeScale, Offset) || pair(Rotation, RangeOffset) {
+        "one effect grows with range and the other does not: fly a second altitude"
+    } else if pair(RangeScale, RangeOffset) || pair(RangeScale, Rotation) {
+        "both change with range in the same way here: fly a second altitude and add sloped surfaces"
+    } else if pair(Rotation, Rotation) {
+        "both rotate the beam about nearly the same axis here: fly strips in opposite and crossing directions, with roll and pitch changes (turns), over sloped surfaces"
+    } else if pair(Offset, Offset) {
+        "both shift the points the same way here: fly strips in opposite and crossing directions (with attitude changes), or add control points"
+    } else if a == Timing || b == Timing {
+        "at constant speed a time offset is a shift along the flight line: fly strips in opposite directions and at different speeds"
+    } else {
+        "add strips in other directions and heights, and sloped surfaces"
+    }
+}
+
+/// The eigen-decomposition of a unit-diagonal subset of the scaled normal matrix.
+struct Solved {
+    index: Vec<usize>,
+    /// 1/√N_ii of the subset (0 for an unseen candidate).
+    inv_sqrt_diag: Vec<f64>,
+    eigenvalues: Vec<f64>,
+    eigenvectors: DMatrix<f64>,
+    /// Pseudo-inverse of the unit-diagonal matrix.
+    pinv: DMatrix<f64>,
+}
+
+impl Solved {
+    fn new(scaled: &DMatrix<f64>, index: &[usize]) -> Self {
+        let n = index.len();
+        let inv_sqrt_diag: Vec<f64> = index
+            .iter()
+            .map(|&i| {
+                let d = scaled[(i, i)];
+                if d > 0.0 {
+                    1.0 / d.sqrt()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut c = DMatrix::zeros(n, n);
+        for a in 0..n {
+            for b in 0..n {
+                c[(a, b)] = scaled[(index[a], index[b])] * inv_sqrt_diag[a] * inv_sqrt_diag[b];
+            }
+        }
+        let eig = c.symmetric_eigen();
+        let eigenvalues: Vec<f64> = eig.eigenvalues.iter().cloned().collect();
+        let max = eigenvalues.iter().cloned().fold(0.0, f64::max);
+        let mut pinv = DMatrix::zeros(n, n);
+        for (j, &ev) in eigenvalues.iter().enumerate() {
+            if ev > 1e-12 * max {
+                let v = eig.eigenvectors.column(j);
+                pinv += v * v.transpose() / ev;
+            }
+        }
+        Self {
+            index: index.to_vec(),
+            inv_sqrt_diag,
+            eigenvalues,
+            eigenvectors: eig.eigenvectors,
+            pinv,
+        }
+    }
+
+    fn condition(&self) -> Option<f64> {
+        let max = self.eigenvalues.iter().cloned().fold(0.0, f64::max);
+        let min = self.eigenvalues.iter().cloned().fold(f64::INFINITY, f64::min);
+        if min > 0.0 && self.inv_sqrt_diag.iter().all(|d| *d > 0.0) {
+            Some(max / min)
+        } else {
+            None
+        }
+    }
+
+    /// σ of subset member `i` in units of its typical size (observation weights included).
+    fn sigma(&self, i: usize) -> f64 {
+        if self.condition().is_none_or(|c| c > 1e14) {
+            return f64::INFINITY;
+        }
+        (self.pinv[(i, i)]).sqrt() * self.inv_sqrt_diag[i]
+    }
+
+    fn correlation(&self, i: usize, j: usize) -> Option<f64> {
+        if self.inv_sqrt_diag[i] == 0.0 || self.inv_sqrt_diag[j] == 0.0 {
+            return None;
+        }
+        let d = (self.pinv[(i, i)] * self.pinv[(j, j)]).sqrt();
+        (d > 0.0).then(|| (self.pinv[(i, j)] / d).clamp(-1.0, 1.0))
+    }
+
+    fn null_directions(&self, tol: f64) -> Vec<(f64, Vec<f64>)> {
+        let max = self.eigenvalues.iter().cloned().fold(0.0, f64::max);
+        let mut out: Vec<(f64, Vec<f64>)> = self
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .filter(|(_, ev)| **ev < tol * max)
+            .map(|(j, ev)| (*ev, self.eigenvectors.column(j).iter().cloned().collect()))
+            .collect();
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out
+    }
+}
+
+impl CorrelationReport {
+    /// The candidate named `name` (a component or a combined name).
+    pub fn candidate_index(&self, name: &str) -> Option<usize> {
+        self.candidates
+            .iter()
+            .position(|c| c.name == name || c.members.iter().any(|(m, _)| m == name))
+    }
+    /// True if the candidate holding `name` is recommended.
+    pub fn is_recommended(&self, name: &str) -> bool {
+        let Some(i) = self.candidate_index(name) else {
+            return false;
+        };
+        self.recommended.iter().any(|r| r.name == self.candidates[i].name)
+    }
+    /// The correlation of two candidates' estimates when they alone are estimated: the negative
+    /// cosine of the angle between their columns, `−N_ab / √(N_aa N_bb)` (`None` if either is unseen).
+    pub fn pair_correlation_alone(&self, a: &str, b: &str) -> Option<f64> {
+        let (ia, ib) = (self.candidate_index(a)?, self.candidate_index(b)?);
+        let d = (self.scaled[(ia, ia)] * self.scaled[(ib, ib)]).sqrt();
+        (d > 0.0).then(|| -self.scaled[(ia, ib)] / d)
+    }
+    /// The correlation of two candidates' estimates when estimated together with the recommended
+    /// set (`None` if either is unseen or the set is singular).
+    pub fn pair_correlation(&self, a: &str, b: &str) -> Option<f64> {
+        let (ia, ib) = (self.candidate_index(a)?, self.candidate_index(b)?);
+        let mut idx: Vec<usize> = self
+            .recommended
+            .iter()
+            .filter_map(|r| self.candidates.iter().position(|c| c.name == r.name))
+            .filter(|&i| i != ia && i != ib)
+            .collect();
+        idx.push(ia);
+        idx.push(ib);
+        let s = Solved::new(&self.scaled, &idx);
+        s.condition()?;
+        s.correlation(idx.len() - 2, idx.len() - 1)
+    }
+}

@@ -1,0 +1,58 @@
+//! The crate's error type.
+
+use alscal_model::ModelError;
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// What can go wrong in a sensitivity or correlation analysis.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SensitivityError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The error-budget TOML is malformed or has an unknown key.
+    #[error("error budget{}: {message}", path.as_ref().map(|p| format!(" {}", p.display())).unwrap_or_default())]
+    Budget {
+        /// The file, when read from one.
+        path: Option<PathBuf>,
+        /// What is wrong, naming the key.
+        message: String,
+    },
+    /// The calibration-design TOML is malformed or has an unknown key.
+    #[error("calibration design{}: {message}", path.as_ref().map(|p| format!(" {}", p.display())).unwrap_or_default())]
+    Design {
+        /// The file, when read from one.
+        path: Option<PathBuf>,
+        /// What is wrong.
+        message: String,
+    },
+    /// A measurement could not be evaluated (outside the trajectory, not finite).
+    #[error("measurement {index} (time {time:.6} s): {source}")]
+    Measurement {
+        /// Index of the measurement in the input (0-based).
+        index: u64,
+        /// Its time.
+        time: f64,
+        /// The model's error.
+        source: ModelError,
+    },
+    /// A nominal-design parameter is out of range.
+    #[error("design parameter {name} = {value}: {reason}")]
+    BadDesignParameter {
+        /// The parameter (`flying_height`, `fov`, ...).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// Why it is rejected.
+        reason: &'static str,
+    },
+    /// The analysis was given no points.
+    #[error("no measurements to analyse")]
+    Empty,
+}

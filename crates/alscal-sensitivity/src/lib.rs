@@ -1,0 +1,47 @@
+//! # alscal-sensitivity: which errors matter, and which a calibration can estimate
+//!
+//! The seed's central result (its section 4 and Table 5) is a list of formulas for how each
+//! systematic error moves a ground point, and its conclusion is that a calibration should estimate
+//! the parameters with **large sensitivity and low correlation**. The seed never evaluates the
+//! formulas over a survey and gives no procedure for the choice; this crate does both
+//! (MODEL.md sections 5 to 7, `docs/sensitivity.md`).
+//!
+//! - [`kernel`]: per point, the exact displacement `P*(p_typ) − P` and the first-order one
+//!   `J p_typ` of every parameter component, in east/north/up at the point;
+//! - [`analysis`]: statistics over a survey (RMS and maximum horizontal, vertical and 3D, exact
+//!   and first-order, over all points and per strip; profile against scan angle; ranking by 3D
+//!   RMS), streamed in chunks and evaluated in parallel;
+//! - [`budget`]: the typical values (the seed's Table 4 by default) and their TOML file;
+//! - [`design`]: nominal strips that need no files (flying height, speed, field of view, pulse and
+//!   scan rates) and sweeps over flying height;
+//! - [`correlation`]: the normal matrix of a calibration design (point-to-plane observations on
+//!   planar patches, control points), correlation matrix, singular values, condition number, the
+//!   exact identities of MODEL.md section 7 merged, and a documented recommendation procedure;
+//! - [`report`] and [`svg`]: JSON, CSV, Markdown and a self-contained HTML report with inline SVG.
+//!
+//! ```
+//! use alscal_model::prelude::*;
+//! use alscal_sensitivity::{analysis::analyse, budget::ErrorBudget, design::NominalStrip};
+//!
+//! // A short strip 1000 m above flat ground, ±30°, thinned for the example.
+//! let strip = NominalStrip { pulse_rate: 2000.0, scan_rate: 20.0, length: 60.0, ..Default::default() };
+//! let system = SystemModel::default();
+//! let trajectory = strip.trajectory()?;
+//! let measurements = strip.measurements(&system, &trajectory)?;
+//! let report = analyse(&system, &ErrorBudget::seed(), &trajectory, &measurements, None)?;
+//! // A 0.3° boresight error at 1000 m moves points by metres; a 2 cm range bias by 2 cm at most.
+//! assert!(report.parameter(Param::BoresightPitch).exact.rms_3d > 4.0);
+//! assert!(report.parameter(Param::RangeBias).exact.max_3d <= 0.02 + 1e-9);
+//! # Ok::<(), alscal_sensitivity::SensitivityError>(())
+//! ```
+#![warn(missing_docs)]
+
+pub mod analysis;
+pub mod budget;
+pub mod correlation;
+pub mod design;
+pub mod error;
+pub mod kernel;
+pub mod stats;
+
+pub use error::SensitivityError;
