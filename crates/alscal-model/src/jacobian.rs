@@ -96,6 +96,25 @@ impl PointJacobian {
     }
 }
 
+/// The intermediate factors of one evaluation, for callers that reuse them (the sensitivity kernel).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct PointFactors {
+    /// `R_GW` at the trajectory point (NED → ECEF).
+    pub r_gw: Matrix3<f64>,
+    /// `R_NG` (body → NED).
+    pub r_ng: Matrix3<f64>,
+    /// `M = R_GW ΔR_NG R_NG` (body → ECEF with the INS error).
+    pub m: Matrix3<f64>,
+    /// The beam `d(α*, ε)`, scanner frame.
+    pub beam: Vector3<f64>,
+    /// `ρ*`, metres.
+    pub range: f64,
+    /// The body vector `b = R_LN* d ρ* + a_L* − a_G*`.
+    pub body: Vector3<f64>,
+    /// `R_NG b`.
+    pub r_ng_body: Vector3<f64>,
+}
+
 /// The multi-sensor equation's derivatives for one system, with the constant factors folded
 /// (the analogue of [`Georeferencer`], which it contains).
 #[derive(Copy, Clone, Debug)]
@@ -107,6 +126,8 @@ pub struct JacobianEvaluator {
     d_ins: [Matrix3<f64>; 3],
     /// Factor from each parameter's written unit to SI, in [`Param`] order.
     to_si: [f64; N_PARAMS],
+    /// `(sin ε, cos ε)` of the scan-plane tilt.
+    tilt_sin_cos: (f64, f64),
 }
 
 impl JacobianEvaluator {
@@ -132,6 +153,7 @@ impl JacobianEvaluator {
             d_boresight,
             d_ins,
             to_si: Param::ALL.map(|p| p.unit().to_si()),
+            tilt_sin_cos: geo.tilt.sin_cos(),
         }
     }
 
@@ -146,6 +168,18 @@ impl JacobianEvaluator {
     /// ([`Trajectory::rate`]); it is used only by the `time_offset` column.
     #[inline]
     pub fn at_pose(&self, pose: &Pose, rate: &PoseRate, range: f64, scan_angle: f64) -> PointJacobian {
+        self.at_pose_with_factors(pose, rate, range, scan_angle).0
+    }
+
+    /// As [`JacobianEvaluator::at_pose`], also returning the intermediate factors.
+    #[inline]
+    pub fn at_pose_with_factors(
+        &self,
+        pose: &Pose,
+        rate: &PoseRate,
+        range: f64,
+        scan_angle: f64,
+    ) -> (PointJacobian, PointFactors) {
         let g = &self.geo;
         let pos = &pose.position;
         let (sl, cl) = pos.lat.sin_cos();
@@ -161,7 +195,7 @@ impl JacobianEvaluator {
         let rho = g.range(range);
         let alpha = g.scan_angle(scan_angle);
         let (sa, ca) = alpha.sin_cos();
-        let (st, ct) = g.tilt.sin_cos();
+        let (st, ct) = self.tilt_sin_cos;
         let d = Vector3::new(ca * st, sa, ca * ct);
         let dd_dalpha = Vector3::new(-sa * st, ca, -sa * ct);
         let dd_dtilt = Vector3::new(ca * ct, 0.0, -ca * st);
@@ -216,7 +250,16 @@ impl JacobianEvaluator {
             };
             columns.set_column(p.index(), &(c * self.to_si[p.index()]));
         }
-        PointJacobian { point, columns }
+        let factors = PointFactors {
+            r_gw: r_gw.m,
+            r_ng,
+            m,
+            beam: d,
+            range: rho,
+            body: b,
+            r_ng_body: r_ng_b,
+        };
+        (PointJacobian { point, columns }, factors)
     }
 
     /// The point and its derivatives for one measurement: the trajectory is interpolated at `t + δt`.

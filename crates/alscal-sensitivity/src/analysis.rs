@@ -102,7 +102,6 @@ impl<'a> SensitivityAnalysis<'a> {
                 measurements.len(),
                 PointDisplacements {
                     point: alscal_model::frames::Vector::zeros(),
-                    geodetic: Default::default(),
                     exact: [[0.0; 3]; N_PARAMS],
                     first_order: [[0.0; 3]; N_PARAMS],
                     time_offset_fallback: false,
@@ -118,6 +117,9 @@ impl<'a> SensitivityAnalysis<'a> {
             };
             let mut hints = [0usize; 2];
             let mut out = out;
+            // With strips, points go to their strip's statistics only (the overall figures are
+            // their merge); the current strip's are kept at hand, as strips come in runs.
+            let mut current: Option<(u32, DisplacementStats)> = None;
             for (i, m) in ms.iter().enumerate() {
                 let index = c * SUB_CHUNK + i;
                 let d = kernel
@@ -127,17 +129,33 @@ impl<'a> SensitivityAnalysis<'a> {
                         time: m.time,
                         source,
                     })?;
-                r.overall.add(&d);
                 r.profile.add(m.scan_angle, &d);
                 if d.time_offset_fallback {
                     r.fallbacks += 1;
                 }
-                if let Some(s) = strips {
-                    r.strips.entry(s[index]).or_default().add(&d);
+                match strips {
+                    Some(s) => {
+                        let strip = s[index];
+                        match &mut current {
+                            Some((cs, st)) if *cs == strip => st.add(&d),
+                            _ => {
+                                if let Some((cs, st)) = current.take() {
+                                    r.strips.entry(cs).or_default().merge(&st);
+                                }
+                                let mut st = DisplacementStats::default();
+                                st.add(&d);
+                                current = Some((strip, st));
+                            }
+                        }
+                    }
+                    None => r.overall.add(&d),
                 }
                 if let Some(o) = out.as_deref_mut() {
                     o[i] = d;
                 }
+            }
+            if let Some((cs, st)) = current.take() {
+                r.strips.entry(cs).or_default().merge(&st);
             }
             Ok::<ChunkResult, SensitivityError>(r)
         };
@@ -160,6 +178,7 @@ impl<'a> SensitivityAnalysis<'a> {
             self.profile.merge(&r.profile);
             self.fallbacks += r.fallbacks;
             for (s, st) in r.strips {
+                self.overall.merge(&st);
                 self.strips.entry(s).or_default().merge(&st);
             }
         }
@@ -171,10 +190,11 @@ impl<'a> SensitivityAnalysis<'a> {
         while idx < end {
             let m = &measurements[(idx - first) as usize];
             if let Ok(d) = self.kernel.evaluate(m, &mut hints) {
+                let g = alscal_model::geodesy::ecef_to_geodetic(&d.point);
                 self.map.points.push(MapPoint {
                     index: idx,
-                    lat: d.geodetic.lat.to_degrees(),
-                    lon: d.geodetic.lon.to_degrees(),
+                    lat: g.lat.to_degrees(),
+                    lon: g.lon.to_degrees(),
                     displacement_3d: d
                         .exact
                         .iter()

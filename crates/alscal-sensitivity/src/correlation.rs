@@ -746,8 +746,9 @@ pub fn analyse_design(
             selected.push(k);
             continue;
         }
-        // Why not: the null direction, or the most correlated selected parameter.
-        let null = s.null_directions(1e-10);
+        // Why not: the null direction of a singular set, or the most correlated selected parameter.
+        let singular = s.condition().is_none_or(|c| c > 1e12);
+        let null = if singular { s.null_directions(1e-10) } else { Vec::new() };
         let (partner, corr) = if let Some((_, v)) = null.first() {
             let p = (0..kk)
                 .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
@@ -762,19 +763,18 @@ pub fn analyse_design(
             });
             (p, p.and_then(|a| s.correlation(kk, a)))
         };
-        let ratio_k = ratios[kk];
+        let ratio_k = if singular { f64::INFINITY } else { ratios[kk] };
         let sensitivity_mm = c.sensitivity * 1000.0;
         let reason = match (partner, corr) {
             (Some(a), corr) if corr.is_none_or(|r| r.abs() > 0.9) => {
                 let pa = &cands[trial[a]];
                 let what = match corr {
-                    Some(r) => format!("correlation {r:.4}"),
-                    None => "exactly dependent in this design".to_string(),
+                    Some(r) => format!("correlation {r:.4}, σ would be {ratio_k:.2} × its typical size"),
+                    None => "they are dependent in this design".to_string(),
                 };
                 format!(
-                    "not separable from {} in this design ({what}; σ would be {:.2} × its typical size): {}",
+                    "not separable from {} in this design ({what}): {}",
                     pa.name,
-                    ratio_k.min(1e9),
                     advice(c.representative, pa.representative)
                 )
             }

@@ -23,14 +23,13 @@
 //! (unperturbed) ground point `P`.
 
 use alscal_model::frames::{Ecef, Vector};
-use alscal_model::geodesy::{ecef_to_geodetic, r_ecef_enu, r_gw, Geodetic};
 use alscal_model::georef::{Georeferencer, Measurement};
 use alscal_model::jacobian::{JacobianEvaluator, PointJacobian};
 use alscal_model::params::{Param, N_PARAMS};
 use alscal_model::system::SystemModel;
 use alscal_model::trajectory::{PoseRate, Trajectory};
 use alscal_model::ModelError;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::budget::ErrorBudget;
 
@@ -39,8 +38,6 @@ use crate::budget::ErrorBudget;
 pub struct PointDisplacements {
     /// The ground point `P` (ECEF).
     pub point: Vector<Ecef>,
-    /// `P` as latitude, longitude (radians) and ellipsoidal height.
-    pub geodetic: Geodetic,
     /// Exact displacement per component, east/north/up metres.
     pub exact: [[f64; 3]; N_PARAMS],
     /// First-order displacement `J p_typ` per component, east/north/up metres.
@@ -58,8 +55,82 @@ pub struct DisplacementKernel<'a> {
     jacobian: JacobianEvaluator,
     base: Georeferencer,
     perturbed: [Georeferencer; N_PARAMS],
-    beam_changes: [bool; N_PARAMS],
+    exact: [Exact; N_PARAMS],
     typical: [f64; N_PARAMS],
+}
+
+/// Which factor of the equation a perturbation changes, found by comparing the perturbed
+/// [`Georeferencer`] with the base one; each class has a short exact form of `P*_k − P`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+enum Exact {
+    /// Only `ρ*`: `M R_LN* d (ρ*_k − ρ*)`.
+    Range,
+    /// Only the beam `d(α*, ε)`: `M R_LN* (d_k − d) ρ*`.
+    Beam,
+    /// Only `R_LN*`: `M (R_LN*_k − R_LN*) d ρ*`.
+    Mounting(Matrix3<f64>),
+    /// Only `ΔR_NG`: `R_GW (ΔR_NG_k − ΔR_NG) R_NG b`.
+    Ins(Matrix3<f64>),
+    /// Only `a_L* − a_G*`: `M Δa`.
+    Lever(Vector3<f64>),
+    /// Only `Δ_NED`: `R_GW Δ`.
+    Gnss(Vector3<f64>),
+    /// The time offset: a second pose.
+    Time,
+    /// Several factors: `R_GW (q_k − q)` in full.
+    General,
+    /// Nothing (a zero typical value).
+    None,
+}
+
+fn classify(base: &Georeferencer, g: &Georeferencer) -> Exact {
+    let range = g.range_factor != base.range_factor || g.range_bias != base.range_bias;
+    let beam = g.angle_factor != base.angle_factor || g.angle_offset != base.angle_offset || g.tilt != base.tilt;
+    let mounting = g.r_ln.m != base.r_ln.m;
+    let ins = g.dr_ng.m != base.dr_ng.m;
+    let lever = g.lever.v != base.lever.v;
+    let gnss = g.gnss_bias.v != base.gnss_bias.v;
+    let time = g.time_offset != base.time_offset;
+    let changed = [range, beam, mounting, ins, lever, gnss, time]
+        .iter()
+        .filter(|c| **c)
+        .count();
+    match changed {
+        0 => Exact::None,
+        1 if range => Exact::Range,
+        1 if beam => Exact::Beam,
+        1 if mounting => Exact::Mounting(g.r_ln.m - base.r_ln.m),
+        1 if ins => Exact::Ins(g.dr_ng.m - base.dr_ng.m),
+        1 if lever => Exact::Lever(g.lever.v - base.lever.v),
+        1 if gnss => Exact::Gnss(g.gnss_bias.v - base.gnss_bias.v),
+        1 if time => Exact::Time,
+        _ => Exact::General,
+    }
+}
+
+/// The rotation ECEF → east/north/up at the geodetic position of an ECEF point, without
+/// trigonometric functions: longitude from `(x, y)` directly, latitude by two iterations of
+/// Bowring's formula from the parametric latitude (error below 1e-12 rad for heights within
+/// ±30 km, far below the 1e-9 rad that keeps a 100 m displacement exact to 0.1 µm).
+#[inline]
+pub fn enu_rotation_at(p: &Vector<Ecef>) -> Matrix3<f64> {
+    use alscal_model::geodesy::{WGS84_A, WGS84_B, WGS84_E2, WGS84_EP2, WGS84_F};
+    let (x, y, z) = (p.v.x, p.v.y, p.v.z);
+    let r = x.hypot(y);
+    let (so, co) = if r > 0.0 { (y / r, x / r) } else { (0.0, 1.0) };
+    // tan β = z / ((1 − f) r); tan φ = (z + e'² b sin³β) / (r − e² a cos³β); tan β = (1 − f) tan φ.
+    let (mut nb, mut db) = (z, (1.0 - WGS84_F) * r);
+    let (mut sl, mut cl) = (0.0, 1.0);
+    for _ in 0..2 {
+        let h = nb.hypot(db);
+        let (sb, cb) = (nb / h, db / h);
+        let n = z + WGS84_EP2 * WGS84_B * sb * sb * sb;
+        let d = r - WGS84_E2 * WGS84_A * cb * cb * cb;
+        let hh = n.hypot(d);
+        (sl, cl) = (n / hh, d / hh);
+        (nb, db) = ((1.0 - WGS84_F) * sl, cl);
+    }
+    Matrix3::new(-so, co, 0.0, -sl * co, -sl * so, cl, cl * co, cl * so, sl)
 }
 
 impl<'a> DisplacementKernel<'a> {
@@ -71,8 +142,7 @@ impl<'a> DisplacementKernel<'a> {
             e[p] += budget.typical(p);
             Georeferencer::new(&system.with_errors(e))
         });
-        let beam_changes = perturbed
-            .map(|g| g.angle_factor != base.angle_factor || g.angle_offset != base.angle_offset || g.tilt != base.tilt);
+        let exact = perturbed.map(|g| classify(&base, &g));
         let samples = trajectory.samples();
         let rates = samples
             .windows(2)
@@ -88,7 +158,7 @@ impl<'a> DisplacementKernel<'a> {
             jacobian: JacobianEvaluator::new(system),
             base,
             perturbed,
-            beam_changes,
+            exact,
             typical: Param::ALL.map(|p| budget.typical(p)),
         }
     }
@@ -127,54 +197,53 @@ impl<'a> DisplacementKernel<'a> {
         let g = &self.base;
         let tau = m.time + g.time_offset;
         let pose = self.trajectory.interpolate_hinted(tau, &mut hints[0])?;
-        let jac = self
+        let (jac, f) = self
             .jacobian
-            .at_pose(&pose, &self.rates[hints[0]], m.range, m.scan_angle);
+            .at_pose_with_factors(&pose, &self.rates[hints[0]], m.range, m.scan_angle);
         let point = jac.point;
-        let geodetic = ecef_to_geodetic(&point);
-        let enu = r_ecef_enu(geodetic.lat, geodetic.lon).m;
-        let r_gw = r_gw(pose.position.lat, pose.position.lon).m;
-        let r_ng = pose.attitude.m;
-
-        // The unperturbed factors.
-        let d = g.beam(m.scan_angle).v;
-        let b = g.r_ln.m * d * g.range(m.range) + g.lever.v;
-        let q = g.gnss_bias.v + g.dr_ng.m * (r_ng * b);
+        let enu = enu_rotation_at(&point);
+        let first = enu * jac.columns; // 3 × 21, ENU metres per written unit
+        let em = enu * f.m; // body → ENU
+        let eg = enu * f.r_gw; // NED → ENU
+        let r_ln = g.r_ln.m;
+        let beam_enu = em * (r_ln * f.beam);
 
         let mut exact = [[0.0; 3]; N_PARAMS];
         let mut first_order = [[0.0; 3]; N_PARAMS];
         let mut time_offset_fallback = false;
         for (k, gk) in self.perturbed.iter().enumerate() {
-            let fo = enu * jac.columns.column(k) * self.typical[k];
+            let fo = first.column(k) * self.typical[k];
             first_order[k] = [fo.x, fo.y, fo.z];
-            let ecef: Vector3<f64> = if gk.time_offset != g.time_offset {
-                match self
+            let e: Vector3<f64> = match &self.exact[k] {
+                Exact::None => Vector3::zeros(),
+                Exact::Range => beam_enu * (gk.range(m.range) - f.range),
+                Exact::Beam => em * (r_ln * (gk.beam(m.scan_angle).v - f.beam)) * f.range,
+                Exact::Mounting(dr) => em * (dr * f.beam) * f.range,
+                Exact::Ins(dr) => eg * (dr * f.r_ng_body),
+                Exact::Lever(da) => em * da,
+                Exact::Gnss(dg) => eg * dg,
+                Exact::General => {
+                    let dk = gk.beam(m.scan_angle).v;
+                    let bk = gk.r_ln.m * dk * gk.range(m.range) + gk.lever.v;
+                    let qk = gk.gnss_bias.v + gk.dr_ng.m * (f.r_ng * bk);
+                    let q = g.gnss_bias.v + g.dr_ng.m * f.r_ng_body;
+                    eg * (qk - q)
+                }
+                Exact::Time => match self
                     .trajectory
                     .interpolate_hinted(m.time + gk.time_offset, &mut hints[1])
                 {
-                    Ok(pose_k) => (gk.point_at_pose(&pose_k, m.range, m.scan_angle) - point).v,
+                    Ok(pose_k) => enu * (gk.point_at_pose(&pose_k, m.range, m.scan_angle) - point).v,
                     Err(_) => {
                         time_offset_fallback = true;
-                        exact[k] = first_order[k];
-                        continue;
+                        fo
                     }
-                }
-            } else {
-                let dk = if self.beam_changes[k] {
-                    gk.beam(m.scan_angle).v
-                } else {
-                    d
-                };
-                let bk = gk.r_ln.m * dk * gk.range(m.range) + gk.lever.v;
-                let qk = gk.gnss_bias.v + gk.dr_ng.m * (r_ng * bk);
-                r_gw * (qk - q)
+                },
             };
-            let e = enu * ecef;
             exact[k] = [e.x, e.y, e.z];
         }
         Ok(PointDisplacements {
             point,
-            geodetic,
             exact,
             first_order,
             time_offset_fallback,
@@ -185,7 +254,7 @@ impl<'a> DisplacementKernel<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alscal_model::geodesy::ecef_displacement_to_enu;
+    use alscal_model::geodesy::{ecef_displacement_to_enu, ecef_to_geodetic, r_ecef_enu, Geodetic};
     use alscal_model::params::ErrorParams;
     use alscal_model::rotation::RollPitchYaw;
     use alscal_model::trajectory::TrajectorySample;
@@ -240,6 +309,30 @@ mod tests {
                 assert!((got - expected).norm() < 1e-7, "{p} at {i}: {got:?} vs {expected:?}");
             }
         }
+    }
+
+    #[test]
+    fn fast_enu_rotation_matches_the_converged_geodetic_one() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=180 {
+            for &h in &[-1000.0, 0.0, 2500.0, 30_000.0] {
+                let g = Geodetic::from_degrees(-90.0 + i as f64, -170.0 + 2.0 * i as f64, h);
+                let p = g.to_ecef();
+                let exact = {
+                    let b = ecef_to_geodetic(&p);
+                    r_ecef_enu(b.lat, b.lon).m
+                };
+                let got = enu_rotation_at(&p);
+                // At the poles longitude is undefined: compare the up row only.
+                let d = if i == 0 || i == 180 {
+                    (got.row(2) - exact.row(2)).norm()
+                } else {
+                    (got - exact).norm()
+                };
+                worst = worst.max(d);
+            }
+        }
+        assert!(worst < 1e-12, "worst {worst:e}");
     }
 
     #[test]

@@ -42,6 +42,9 @@ pub mod correlation;
 pub mod design;
 pub mod error;
 pub mod kernel;
+pub mod report;
+pub mod seed;
 pub mod stats;
+pub mod svg;
 
 pub use error::SensitivityError;

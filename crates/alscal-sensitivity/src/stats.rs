@@ -27,9 +27,10 @@ impl Accumulator {
         self.sum_h2 += h2;
         self.sum_u2 += u2;
         self.sum_3d2 += h2 + u2;
-        self.max_h = self.max_h.max(h2.sqrt());
-        self.max_u = self.max_u.max(d[2].abs());
-        self.max_3d = self.max_3d.max((h2 + u2).sqrt());
+        // Squares are kept; the square roots are taken once, in `summary`.
+        self.max_h = self.max_h.max(h2);
+        self.max_u = self.max_u.max(u2);
+        self.max_3d = self.max_3d.max(h2 + u2);
     }
     /// Combines two accumulators.
     pub fn merge(&mut self, o: &Self) {
@@ -46,11 +47,11 @@ impl Accumulator {
         let n = self.n.max(1) as f64;
         Summary {
             rms_horizontal: (self.sum_h2 / n).sqrt(),
-            max_horizontal: self.max_h,
+            max_horizontal: self.max_h.sqrt(),
             rms_vertical: (self.sum_u2 / n).sqrt(),
-            max_vertical: self.max_u,
+            max_vertical: self.max_u.sqrt(),
             rms_3d: (self.sum_3d2 / n).sqrt(),
-            max_3d: self.max_3d,
+            max_3d: self.max_3d.sqrt(),
         }
     }
     /// Number of points added.
@@ -171,7 +172,7 @@ impl ScanAngleProfile {
         self.n[i] += 1;
         for k in 0..N_PARAMS {
             let e = &d.exact[k];
-            self.sum_h[i][k] += e[0].hypot(e[1]);
+            self.sum_h[i][k] += (e[0] * e[0] + e[1] * e[1]).sqrt();
             self.sum_u[i][k] += e[2];
         }
     }
