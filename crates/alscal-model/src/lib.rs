@@ -62,6 +62,7 @@ pub mod params;
 pub mod rotation;
 pub mod system;
 pub mod trajectory;
+pub mod utm;
 
 pub use error::ModelError;
 
@@ -69,7 +70,7 @@ pub use error::ModelError;
 pub mod prelude {
     pub use crate::error::ModelError;
     pub use crate::frames::{Body, Ecef, Enu, Ned, Rotation, Scanner, Vector};
-    pub use crate::geodesy::{ecef_to_geodetic, geodetic_to_ecef, r_gw, Geodetic};
+    pub use crate::geodesy::{ecef_displacement_to_enu, ecef_to_geodetic, geodetic_to_ecef, r_gw, Geodetic};
     pub use crate::georef::{beam_direction, Georeferencer, Measurement};
     pub use crate::params::{ErrorParams, Param, Unit, N_PARAMS};
     pub use crate::rotation::RollPitchYaw;

@@ -1,0 +1,62 @@
+//! The formats' error type: every variant names the file, and the record where there is one.
+
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// An error reading or writing a file.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum FormatError {
+    /// The operating system refused (missing file, permissions, full disk, ...).
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// One record (row, binary record) is malformed.
+    #[error("{}: record {record}: {message}", path.display())]
+    Record {
+        /// The file.
+        path: PathBuf,
+        /// 1-based record number (for CSV, the data row; the header is row 0).
+        record: u64,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The file as a whole is malformed (bad header, truncated, unknown key, ...).
+    #[error("{}: {message}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl FormatError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        FormatError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+    pub(crate) fn invalid(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        FormatError::Invalid {
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+    pub(crate) fn record(path: impl Into<PathBuf>, record: u64, message: impl Into<String>) -> Self {
+        FormatError::Record {
+            path: path.into(),
+            record,
+            message: message.into(),
+        }
+    }
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = FormatError> = std::result::Result<T, E>;

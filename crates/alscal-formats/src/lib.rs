@@ -1,0 +1,23 @@
+//! # alscal-formats: the files surveyors have
+//!
+//! - [`sbet`]: Applanix SBET trajectories (read, write);
+//! - [`trajectory`]: trajectory CSV and the dispatch between CSV and SBET;
+//! - [`measurements`]: laser measurements as CSV or the `.alsm` binary format;
+//! - [`system`]: the system file (TOML), strict about unknown keys;
+//! - [`las`]: LAS 1.4 / LAZ output; [`crs`]: output coordinate systems;
+//! - [`atomic`]: every output is written to a temporary file and renamed when complete.
+//!
+//! Every error names the file, and the record where there is one ([`FormatError`]).
+#![warn(missing_docs)]
+
+pub mod atomic;
+pub mod crs;
+mod csvutil;
+pub mod error;
+pub mod las;
+pub mod measurements;
+pub mod sbet;
+pub mod system;
+pub mod trajectory;
+
+pub use error::FormatError;

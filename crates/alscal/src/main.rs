@@ -1,0 +1,45 @@
+//! `alscal`: error analysis, modelling, simulation and calibration of airborne LiDAR systems.
+//!
+//! A thin binary: each subcommand parses its flags (clap) in `commands/<name>.rs` and calls the
+//! library crates; errors are printed as one line with their causes and a non-zero exit.
+
+mod commands;
+mod pipeline;
+mod progress;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// alscal: airborne LiDAR error analysis, simulation and calibration.
+///
+/// Conventions (MODEL.md): body frame x forward, y right, z down; roll, pitch, yaw compose as
+/// Rz(yaw)·Ry(pitch)·Rx(roll); angles in files are degrees, lengths metres, times GPS seconds.
+#[derive(Parser, Debug)]
+#[command(name = "alscal", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run the main job on the built-in example and print what it found.
+    Demo(commands::demo::DemoArgs),
+    /// Georeference laser measurements with a trajectory and a system file (seed eq. 2).
+    Georef(commands::georef::GeorefArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo(a) => commands::demo::run(a),
+        Command::Georef(a) => commands::georef::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

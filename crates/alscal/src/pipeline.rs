@@ -1,0 +1,203 @@
+//! The streaming georeferencing pipeline shared by `georef` and `demo`: measurements are
+//! read in chunks, georeferenced in parallel (rayon, one trajectory-segment hint per
+//! sub-chunk, no allocation per point), and written in order, so memory stays bounded by
+//! the chunk size whatever the input size.
+
+use alscal_formats::atomic::AtomicFile;
+use alscal_formats::crs::{Crs, CrsRequest};
+use alscal_formats::las::{LasPoint, LasWriter};
+use alscal_formats::measurements::{Columns, MeasurementReader, MeasurementRecord};
+use alscal_model::prelude::*;
+use anyhow::{bail, Context, Result};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Measurements per chunk: 1 M records is 32 MB of input and 24 MB of points.
+pub const CHUNK: usize = 1 << 20;
+/// Measurements per parallel task (one trajectory search, then sequential hints).
+const TASK: usize = 1 << 14;
+
+/// What a georeferencing run produced.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct GeorefSummary {
+    /// Points written.
+    pub points: u64,
+    /// The output file.
+    pub output: PathBuf,
+    /// The output CRS (EPSG code).
+    pub epsg: u32,
+}
+
+enum Sink {
+    Csv {
+        file: AtomicFile,
+        out: std::io::BufWriter<std::fs::File>,
+        columns: Columns,
+        text: Vec<String>,
+    },
+    Las(LasWriter, Vec<LasPoint>),
+}
+
+/// Output kind from the extension.
+fn output_kind(path: &Path) -> Result<&'static str> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+    {
+        Some(e) if e == "csv" => Ok("csv"),
+        Some(e) if e == "las" => Ok("las"),
+        Some(e) if e == "laz" => Ok("laz"),
+        _ => bail!("{}: output must end in .csv, .las or .laz", path.display()),
+    }
+}
+
+/// Georeferences every measurement of `reader` into `output`.
+pub fn georeference(
+    trajectory: &Trajectory,
+    system: &SystemModel,
+    mut reader: MeasurementReader,
+    output: &Path,
+    crs: CrsRequest,
+    quiet: bool,
+) -> Result<GeorefSummary> {
+    let kind = output_kind(output)?;
+    let geo = Georeferencer::new(system);
+    let columns = reader.columns();
+    let input = reader.path().to_path_buf();
+    let pb = crate::progress::bar(reader.total(), "georef", quiet);
+    let mut records: Vec<MeasurementRecord> = Vec::with_capacity(CHUNK);
+    let mut points: Vec<[f64; 3]> = vec![[0.0; 3]; CHUNK];
+    let mut sink: Option<Sink> = None;
+    let mut resolved: Option<Crs> = None;
+    let mut done = 0u64;
+    loop {
+        let n = reader.next_chunk(&mut records, CHUNK)?;
+        if n == 0 {
+            break;
+        }
+        let base = done;
+        // The first failing record (lowest index) is the one reported.
+        let failure = points[..n]
+            .par_chunks_mut(TASK)
+            .zip(records.par_chunks(TASK))
+            .enumerate()
+            .filter_map(|(k, (out, recs))| {
+                let mut hint = 0usize;
+                for (i, (o, r)) in out.iter_mut().zip(recs).enumerate() {
+                    match geo.point_hinted(trajectory, &r.measurement(), &mut hint) {
+                        Ok(p) => *o = p.to_array(),
+                        Err(e) => return Some((k * TASK + i, e)),
+                    }
+                }
+                None
+            })
+            .min_by_key(|(i, _)| *i);
+        if let Some((i, e)) = failure {
+            let detail = match e {
+                ModelError::NonFinite { field, value, .. } => format!("{field} is not finite ({value})"),
+                other => other.to_string(),
+            };
+            bail!("{}: record {}: {detail}", input.display(), base + i as u64 + 1);
+        }
+        let crs = *resolved.get_or_insert_with(|| crs.resolve(&Vector::from_array(points[0])));
+        if sink.is_none() {
+            sink = Some(match kind {
+                "csv" => {
+                    let mut file = AtomicFile::create(output)?;
+                    let f = file.file().try_clone().with_context(|| output.display().to_string())?;
+                    let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
+                    let mut header = format!("time,{}", crs.columns().join(","));
+                    for c in columns.names() {
+                        header.push(',');
+                        header.push_str(c);
+                    }
+                    writeln!(out, "{header}").with_context(|| output.display().to_string())?;
+                    Sink::Csv {
+                        file,
+                        out,
+                        columns,
+                        text: Vec::new(),
+                    }
+                }
+                _ => Sink::Las(LasWriter::create(output, crs)?, Vec::with_capacity(CHUNK)),
+            });
+        }
+        match sink.as_mut().expect("created above") {
+            Sink::Csv { out, columns, text, .. } => {
+                // Format in parallel, one string per task, written in order.
+                records[..n]
+                    .par_chunks(TASK)
+                    .zip(points[..n].par_chunks(TASK))
+                    .map(|(recs, pts)| {
+                        let mut s = String::with_capacity(recs.len() * 64);
+                        for (r, p) in recs.iter().zip(pts) {
+                            let c = crs.coordinates(&Vector::from_array(*p));
+                            let _ = write!(s, "{},{},{},{}", r.time, c[0], c[1], c[2]);
+                            if columns.intensity {
+                                let _ = write!(s, ",{}", r.intensity);
+                            }
+                            if columns.return_number {
+                                let _ = write!(s, ",{}", r.return_number);
+                            }
+                            if columns.strip {
+                                let _ = write!(s, ",{}", r.strip);
+                            }
+                            s.push('\n');
+                        }
+                        s
+                    })
+                    .collect_into_vec(text);
+                for s in text.iter() {
+                    out.write_all(s.as_bytes())
+                        .with_context(|| output.display().to_string())?;
+                }
+            }
+            Sink::Las(w, buf) => {
+                records[..n]
+                    .par_iter()
+                    .zip(points[..n].par_iter())
+                    .map(|(r, p)| LasPoint {
+                        xyz: crs.coordinates(&Vector::from_array(*p)),
+                        gps_time: r.time,
+                        scan_angle_deg: r.scan_angle_deg,
+                        intensity: r.intensity,
+                        return_number: r.return_number,
+                        point_source_id: r.strip,
+                    })
+                    .collect_into_vec(buf);
+                w.write(buf)?;
+            }
+        }
+        done += n as u64;
+        pb.set_position(done);
+    }
+    pb.finish_and_clear();
+    let crs = resolved.unwrap_or_else(|| crs.resolve(&Geodetic::default().to_ecef()));
+    match sink {
+        Some(Sink::Csv { file, mut out, .. }) => {
+            out.flush().with_context(|| output.display().to_string())?;
+            drop(out);
+            file.commit()?;
+        }
+        Some(Sink::Las(w, _)) => {
+            w.finish()?;
+        }
+        None => match kind {
+            "csv" => {
+                let header = format!("time,{}\n", crs.columns().join(","));
+                alscal_formats::atomic::write_atomic(output, header.as_bytes())?;
+            }
+            _ => {
+                LasWriter::create(output, crs)?.finish()?;
+            }
+        },
+    }
+    Ok(GeorefSummary {
+        points: done,
+        output: output.to_path_buf(),
+        epsg: crs.epsg(),
+    })
+}
