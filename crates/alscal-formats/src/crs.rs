@@ -2,8 +2,8 @@
 //! given), and the EPSG codes of these (4978, 4979, 4326, 326zz, 327zz).
 
 use alscal_model::frames::{Ecef, Vector};
-use alscal_model::geodesy::ecef_to_geodetic;
-use alscal_model::utm::{to_utm, UtmZone};
+use alscal_model::geodesy::{ecef_to_geodetic, ecef_to_geodetic_trig};
+use alscal_model::utm::{to_utm_trig, UtmZone};
 
 /// A requested output CRS, before the data has fixed an automatic UTM zone.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -103,8 +103,8 @@ impl Crs {
                 [g.lat.to_degrees(), g.lon.to_degrees(), g.height]
             }
             Crs::Utm(z) => {
-                let g = ecef_to_geodetic(p);
-                let (e, n) = to_utm(g.lat, g.lon, *z);
+                let (g, sl, cl) = ecef_to_geodetic_trig(p);
+                let (e, n) = to_utm_trig(sl, cl, g.lon, *z);
                 [e, n, g.height]
             }
         }

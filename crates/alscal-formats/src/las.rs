@@ -12,6 +12,7 @@ use crate::atomic::AtomicFile;
 use crate::crs::Crs;
 use crate::error::{FormatError, Result};
 use las::{Builder, GpsTimeType, PointDataBuilder, Transform, Vector as LasVector, Version};
+use rayon::prelude::*;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
@@ -33,6 +34,29 @@ pub struct LasPoint {
     pub return_number: u8,
     /// Point source id (the strip).
     pub point_source_id: u16,
+}
+
+/// Encodes one point format 6 record; `Err(axis)` if a coordinate does not fit the integers.
+#[inline]
+fn encode_format6(rec: &mut [u8], p: &LasPoint, t: &[Transform; 3]) -> std::result::Result<(), usize> {
+    for i in 0..3 {
+        let q = ((p.xyz[i] - t[i].offset) / t[i].scale).round();
+        if !(q >= i32::MIN as f64 && q <= i32::MAX as f64) {
+            return Err(i);
+        }
+        rec[i * 4..i * 4 + 4].copy_from_slice(&(q as i32).to_le_bytes());
+    }
+    rec[12..14].copy_from_slice(&p.intensity.to_le_bytes());
+    let r = p.return_number.clamp(1, 15);
+    rec[14] = r | (r << 4); // return number, number of returns (at least the return number)
+    rec[15] = 0; // classification flags, scanner channel, scan direction, edge of flight line
+    rec[16] = 0; // classification: created, never classified
+    rec[17] = 0; // user data
+    let angle = (p.scan_angle_deg / 0.006).round().clamp(-30000.0, 30000.0) as i16;
+    rec[18..20].copy_from_slice(&angle.to_le_bytes());
+    rec[20..22].copy_from_slice(&p.point_source_id.to_le_bytes());
+    rec[22..30].copy_from_slice(&p.gps_time.to_le_bytes());
+    Ok(())
 }
 
 /// A streaming LAS/LAZ writer (nothing appears at the path until [`LasWriter::finish`]).
@@ -130,39 +154,37 @@ impl LasWriter {
         if self.writer.is_none() {
             self.open(points.first())?;
         }
+        // Encode in parallel into one slab of point format 6 records.
         self.bytes.clear();
-        self.bytes.reserve(points.len() * FORMAT6_LEN);
-        for (k, p) in points.iter().enumerate() {
-            let mut rec = [0u8; FORMAT6_LEN];
-            for i in 0..3 {
-                let t = &self.transforms[i];
-                let q = ((p.xyz[i] - t.offset) / t.scale).round();
-                if !(q >= i32::MIN as f64 && q <= i32::MAX as f64) {
-                    return Err(FormatError::record(
-                        &self.path,
-                        self.count + k as u64 + 1,
-                        format!(
-                            "coordinate {} is beyond the LAS integer range of offset {} ± {:.0} (scale {})",
-                            p.xyz[i],
-                            t.offset,
-                            t.scale * i32::MAX as f64,
-                            t.scale
-                        ),
-                    ));
+        self.bytes.resize(points.len() * FORMAT6_LEN, 0);
+        let transforms = self.transforms;
+        let overflow = self
+            .bytes
+            .par_chunks_mut(FORMAT6_LEN * 4096)
+            .zip(points.par_chunks(4096))
+            .enumerate()
+            .filter_map(|(c, (out, pts))| {
+                for (k, (rec, p)) in out.chunks_exact_mut(FORMAT6_LEN).zip(pts).enumerate() {
+                    if let Err(i) = encode_format6(rec, p, &transforms) {
+                        return Some((c * 4096 + k, i));
+                    }
                 }
-                rec[i * 4..i * 4 + 4].copy_from_slice(&(q as i32).to_le_bytes());
-            }
-            rec[12..14].copy_from_slice(&p.intensity.to_le_bytes());
-            let r = p.return_number.clamp(1, 15);
-            rec[14] = r | (r << 4); // return number, number of returns (at least the return number)
-            rec[15] = 0; // classification flags, scanner channel, scan direction, edge of flight line
-            rec[16] = 0; // classification: created, never classified
-            rec[17] = 0; // user data
-            let angle = (p.scan_angle_deg / 0.006).round().clamp(-30000.0, 30000.0) as i16;
-            rec[18..20].copy_from_slice(&angle.to_le_bytes());
-            rec[20..22].copy_from_slice(&p.point_source_id.to_le_bytes());
-            rec[22..30].copy_from_slice(&p.gps_time.to_le_bytes());
-            self.bytes.extend_from_slice(&rec);
+                None
+            })
+            .min_by_key(|(k, _)| *k);
+        if let Some((k, i)) = overflow {
+            let t = &transforms[i];
+            return Err(FormatError::record(
+                &self.path,
+                self.count + k as u64 + 1,
+                format!(
+                    "coordinate {} is beyond the LAS integer range of offset {} ± {:.0} (scale {})",
+                    points[k].xyz[i],
+                    t.offset,
+                    t.scale * i32::MAX as f64,
+                    t.scale
+                ),
+            ));
         }
         let w = self.writer.as_mut().expect("opened above");
         let data = PointDataBuilder::new()

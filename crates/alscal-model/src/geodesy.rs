@@ -86,26 +86,33 @@ pub fn geodetic_to_ecef_trig(sin_lat: f64, cos_lat: f64, sin_lon: f64, cos_lon: 
 /// assert!((back.lat - g.lat).abs() < 1e-12 && (back.height - g.height).abs() < 1e-6);
 /// ```
 pub fn ecef_to_geodetic(p: &Vector<Ecef>) -> Geodetic {
+    ecef_to_geodetic_trig(p).0
+}
+
+/// [`ecef_to_geodetic`], also returning the sine and cosine of the latitude (for callers
+/// that project the point next, such as UTM output).
+///
+/// Bowring's iteration from the parametric latitude: one round is good to 1 μm below 10 km of
+/// height (and 8 μm at 30 km); a second round, taken above 10 km or below −1 km, reaches
+/// machine precision.
+#[inline]
+pub fn ecef_to_geodetic_trig(p: &Vector<Ecef>) -> (Geodetic, f64, f64) {
     let (x, y, z) = (p.v.x, p.v.y, p.v.z);
     let lon = y.atan2(x);
     let r = x.hypot(y);
-    // Parametric latitude start, then Bowring's update; three rounds reach machine precision
-    // for terrestrial and airborne heights, the loop stops earlier when converged.
     let mut beta = z.atan2((1.0 - WGS84_F) * r);
-    let mut lat = 0.0;
-    for _ in 0..6 {
+    let mut round = 0;
+    loop {
         let (sb, cb) = beta.sin_cos();
-        let new_lat = (z + WGS84_EP2 * WGS84_B * sb * sb * sb).atan2(r - WGS84_E2 * WGS84_A * cb * cb * cb);
-        let converged = (new_lat - lat).abs() < 1e-15;
-        lat = new_lat;
-        if converged {
-            break;
+        let lat = (z + WGS84_EP2 * WGS84_B * sb * sb * sb).atan2(r - WGS84_E2 * WGS84_A * cb * cb * cb);
+        let (sl, cl) = lat.sin_cos();
+        let height = r * cl + z * sl - WGS84_A * (1.0 - WGS84_E2 * sl * sl).sqrt();
+        round += 1;
+        if round == 2 || (-1000.0..=10_000.0).contains(&height) {
+            return (Geodetic { lat, lon, height }, sl, cl);
         }
-        beta = ((1.0 - WGS84_F) * lat.sin()).atan2(lat.cos());
+        beta = ((1.0 - WGS84_F) * sl).atan2(cl);
     }
-    let (sl, cl) = lat.sin_cos();
-    let height = r * cl + z * sl - WGS84_A * (1.0 - WGS84_E2 * sl * sl).sqrt();
-    Geodetic { lat, lon, height }
 }
 
 /// `R_GW`: NED at (φ, λ) → ECEF. Its columns are the north, east and down unit vectors
@@ -181,7 +188,8 @@ mod tests {
                 }
             }
         }
-        assert!(worst < 1e-6, "worst ECEF round-trip error {worst} m");
+        // One Bowring round below 10 km is good to 1 μm, two rounds above: 2 μm bounds both.
+        assert!(worst < 2e-6, "worst ECEF round-trip error {worst} m");
     }
 
     #[test]

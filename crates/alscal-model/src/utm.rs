@@ -64,6 +64,8 @@ struct Series {
     e: f64,
 }
 
+static SERIES: std::sync::LazyLock<Series> = std::sync::LazyLock::new(series);
+
 fn series() -> Series {
     let n = WGS84_F / (2.0 - WGS84_F);
     let (n2, n3) = (n * n, n * n * n);
@@ -90,23 +92,50 @@ fn series() -> Series {
     }
 }
 
+/// `ζ + sign · Σⱼ cⱼ sin(2jζ)` for complex `ζ = x + iy`, returned as (real, imaginary).
+#[inline]
+fn clenshaw_add(x: f64, y: f64, c: &[f64; 6], sign: f64) -> (f64, f64) {
+    let (s2x, c2x) = (2.0 * x).sin_cos();
+    let e = (2.0 * y).exp();
+    let (sh, ch) = ((e - 1.0 / e) / 2.0, (e + 1.0 / e) / 2.0);
+    // cos θ and sin θ for θ = 2ζ.
+    let (cr, ci) = (c2x * ch, -s2x * sh);
+    let (sr, si) = (s2x * ch, c2x * sh);
+    let (mut b1r, mut b1i, mut b2r, mut b2i) = (0.0, 0.0, 0.0, 0.0);
+    for a in c.iter().rev() {
+        // b₀ = a + 2 cos θ · b₁ − b₂
+        let b0r = a + 2.0 * (cr * b1r - ci * b1i) - b2r;
+        let b0i = 2.0 * (cr * b1i + ci * b1r) - b2i;
+        (b2r, b2i, b1r, b1i) = (b1r, b1i, b0r, b0i);
+    }
+    // Σ = sin θ · b₁
+    (x + sign * (sr * b1r - si * b1i), y + sign * (sr * b1i + si * b1r))
+}
+
 /// Geodetic latitude and longitude (radians) → UTM easting and northing (metres) in `zone`.
 pub fn to_utm(lat: f64, lon: f64, zone: UtmZone) -> (f64, f64) {
-    let s = series();
+    let (sl, cl) = lat.sin_cos();
+    to_utm_trig(sl, cl, lon, zone)
+}
+
+/// [`to_utm`] from the latitude's sine and cosine (see `geodesy::ecef_to_geodetic_trig`).
+#[inline]
+pub fn to_utm_trig(sin_lat: f64, cos_lat: f64, lon: f64, zone: UtmZone) -> (f64, f64) {
+    let s = &*SERIES;
     let dl = crate::geodesy::wrap_pi(lon - zone.central_meridian());
-    // Conformal latitude via τ' = tan χ (Karney eq. 7–9).
-    let tau = lat.tan();
-    let sigma = (s.e * (s.e * tau / (1.0 + tau * tau).sqrt()).atanh()).sinh();
-    let tau_p = tau * (1.0 + sigma * sigma).sqrt() - sigma * (1.0 + tau * tau).sqrt();
+    // Conformal latitude via τ' = tan χ (Karney eqs. 7–9), with τ = tan φ = sin φ / cos φ;
+    // at the poles τ is infinite and so is τ', which gives ξ' = ±π/2 as it should.
+    let tau = sin_lat / cos_lat;
+    let es = s.e * sin_lat; // e·sin φ = e·τ/√(1+τ²)
+    let sigma = (s.e * 0.5 * ((1.0 + es) / (1.0 - es)).ln()).sinh();
+    let hyp = (1.0 + tau * tau).sqrt();
+    let tau_p = tau * (1.0 + sigma * sigma).sqrt() - sigma * hyp;
     let (sdl, cdl) = dl.sin_cos();
     let xi_p = tau_p.atan2(cdl);
     let eta_p = (sdl / (tau_p * tau_p + cdl * cdl).sqrt()).asinh();
-    let (mut xi, mut eta) = (xi_p, eta_p);
-    for (j, a) in s.alpha.iter().enumerate() {
-        let k = 2.0 * (j + 1) as f64;
-        xi += a * (k * xi_p).sin() * (k * eta_p).cosh();
-        eta += a * (k * xi_p).cos() * (k * eta_p).sinh();
-    }
+    // ζ = ζ' + Σ αⱼ sin(2jζ') with ζ' = ξ' + iη', summed by Clenshaw's recurrence in complex
+    // arithmetic (Karney 2011, section 7): one sin/cos and one exp instead of twelve of each.
+    let (xi, eta) = clenshaw_add(xi_p, eta_p, &s.alpha, 1.0);
     let easting = FALSE_EASTING + K0 * s.a_rect * eta;
     let northing = K0 * s.a_rect * xi + if zone.north { 0.0 } else { FALSE_NORTHING_SOUTH };
     (easting, northing)
@@ -114,15 +143,10 @@ pub fn to_utm(lat: f64, lon: f64, zone: UtmZone) -> (f64, f64) {
 
 /// UTM easting and northing (metres) in `zone` → geodetic latitude and longitude (radians).
 pub fn from_utm(easting: f64, northing: f64, zone: UtmZone) -> (f64, f64) {
-    let s = series();
+    let s = &*SERIES;
     let xi = (northing - if zone.north { 0.0 } else { FALSE_NORTHING_SOUTH }) / (K0 * s.a_rect);
     let eta = (easting - FALSE_EASTING) / (K0 * s.a_rect);
-    let (mut xi_p, mut eta_p) = (xi, eta);
-    for (j, b) in s.beta.iter().enumerate() {
-        let k = 2.0 * (j + 1) as f64;
-        xi_p -= b * (k * xi).sin() * (k * eta).cosh();
-        eta_p -= b * (k * xi).cos() * (k * eta).sinh();
-    }
+    let (xi_p, eta_p) = clenshaw_add(xi, eta, &s.beta, -1.0);
     let (sx, cx) = xi_p.sin_cos();
     let sh = eta_p.sinh();
     let tau_p = sx / (sh * sh + cx * cx).sqrt();

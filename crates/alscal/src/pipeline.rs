@@ -14,8 +14,8 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Measurements per chunk: 1 M records is 32 MB of input and 24 MB of points.
-pub const CHUNK: usize = 1 << 20;
+/// Measurements per chunk: 256 Ki records is 10 MB of records and 6 MB of points.
+pub const CHUNK: usize = 1 << 18;
 /// Measurements per parallel task (one trajectory search, then sequential hints).
 const TASK: usize = 1 << 14;
 
@@ -68,16 +68,30 @@ pub fn georeference(
     let columns = reader.columns();
     let input = reader.path().to_path_buf();
     let pb = crate::progress::bar(reader.total(), "georef", quiet);
-    let mut records: Vec<MeasurementRecord> = Vec::with_capacity(CHUNK);
+    // A reader thread keeps the next chunks coming while this one is computed and written.
+    let (tx, rx) = std::sync::mpsc::sync_channel::<alscal_formats::error::Result<Vec<MeasurementRecord>>>(2);
+    let reading = std::thread::spawn(move || loop {
+        let mut chunk = Vec::with_capacity(CHUNK);
+        match reader.next_chunk(&mut chunk, CHUNK) {
+            Ok(0) => break,
+            Ok(_) => {
+                if tx.send(Ok(chunk)).is_err() {
+                    break;
+                }
+            }
+            Err(e) => {
+                let _ = tx.send(Err(e));
+                break;
+            }
+        }
+    });
     let mut points: Vec<[f64; 3]> = vec![[0.0; 3]; CHUNK];
     let mut sink: Option<Sink> = None;
     let mut resolved: Option<Crs> = None;
     let mut done = 0u64;
-    loop {
-        let n = reader.next_chunk(&mut records, CHUNK)?;
-        if n == 0 {
-            break;
-        }
+    for chunk in rx.iter() {
+        let records = chunk?;
+        let n = records.len();
         let base = done;
         // The first failing record (lowest index) is the one reported.
         let failure = points[..n]
@@ -175,6 +189,9 @@ pub fn georeference(
         pb.set_position(done);
     }
     pb.finish_and_clear();
+    reading
+        .join()
+        .map_err(|_| anyhow::anyhow!("the measurement reader thread panicked"))?;
     let crs = resolved.unwrap_or_else(|| crs.resolve(&Geodetic::default().to_ecef()));
     match sink {
         Some(Sink::Csv { file, mut out, .. }) => {
