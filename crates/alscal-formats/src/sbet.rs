@@ -142,7 +142,7 @@ pub fn parse_sbet(path: &Path, bytes: &[u8]) -> Result<Vec<SbetRecord>> {
     if bytes.is_empty() {
         return Err(FormatError::invalid(path, "empty SBET file"));
     }
-    if bytes.len() % SBET_RECORD_LEN != 0 {
+    if !bytes.len().is_multiple_of(SBET_RECORD_LEN) {
         return Err(FormatError::invalid(
             path,
             format!(

@@ -1,4 +1,5 @@
 //! SBET reading against other tools' published expectations.
+#![allow(clippy::excessive_precision)] // values as PDAL prints them
 
 use alscal_formats::sbet::{read_sbet, write_sbet};
 use alscal_formats::trajectory::read_trajectory;

@@ -20,9 +20,11 @@ fn setup() -> (Trajectory, Georeferencer, Vec<Measurement>) {
         })
         .collect();
     let trajectory = Trajectory::new(samples).unwrap();
-    let mut system = SystemModel::default();
-    system.errors = ErrorParams::typical();
-    system.lever_arm_scanner = Vector::new(0.1, 0.2, 0.3);
+    let system = SystemModel {
+        errors: ErrorParams::typical(),
+        lever_arm_scanner: Vector::new(0.1, 0.2, 0.3),
+        ..Default::default()
+    };
     let geo = Georeferencer::new(&system);
     let n = 1_000_000;
     let measurements = (0..n)

@@ -515,6 +515,25 @@ impl IndexMut<Param> for ErrorParams {
     }
 }
 
+/// The parameter table as Markdown (docs/parameters.md is this text; a test keeps them equal).
+pub fn markdown_table() -> String {
+    let mut s = String::from(
+        "| parameter | unit | typical | source of the typical value | seed symbol | enters as |\n|---|---|---|---|---|---|\n",
+    );
+    for p in SPECS.iter() {
+        s.push_str(&format!(
+            "| `{}` | {} | {} | {} | {} | `{}` |\n",
+            p.name,
+            p.unit.symbol(),
+            p.typical,
+            p.typical_source,
+            p.seed_symbol,
+            p.enters_as
+        ));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -554,23 +573,4 @@ mod tests {
         let e = ErrorParams::only(Param::RangeScalePpm, 5.0);
         assert!((e.si(Param::RangeScalePpm) - 5e-6).abs() < 1e-20);
     }
-}
-
-/// The parameter table as Markdown (docs/parameters.md is this text; a test keeps them equal).
-pub fn markdown_table() -> String {
-    let mut s = String::from(
-        "| parameter | unit | typical | source of the typical value | seed symbol | enters as |\n|---|---|---|---|---|---|\n",
-    );
-    for p in SPECS.iter() {
-        s.push_str(&format!(
-            "| `{}` | {} | {} | {} | {} | `{}` |\n",
-            p.name,
-            p.unit.symbol(),
-            p.typical,
-            p.typical_source,
-            p.seed_symbol,
-            p.enters_as
-        ));
-    }
-    s
 }
