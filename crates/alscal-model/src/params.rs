@@ -6,7 +6,7 @@
 //! the equation. Everything that iterates over parameters (georeferencing, sensitivity,
 //! calibration, uncertainty, reports) iterates over [`Param::ALL`]; adding a parameter
 //! is one entry here, one term in [`crate::georef`] and one arm in the (exhaustive)
-//! derivative match in [`crate::jacobian`].
+//! derivative match in the `jacobian` module.
 //!
 //! Values are held in the units users write them in ([`Unit`]: metres, ppm, degrees,
 //! seconds); [`ErrorParams::si`] converts to SI (radians, metres, seconds, ratio).

@@ -3,6 +3,10 @@
 //! A thin binary: each subcommand parses its flags (clap) in `commands/<name>.rs` and calls the
 //! library crates; errors are printed as one line with their causes and a non-zero exit.
 
+// Doc comments on the argument structs are the `--help` texts users read (`[errors]`, `<zone>`),
+// not rustdoc markup.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
+
 mod commands;
 mod pipeline;
 mod progress;
