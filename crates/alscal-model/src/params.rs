@@ -6,7 +6,7 @@
 //! the equation. Everything that iterates over parameters (georeferencing, sensitivity,
 //! calibration, uncertainty, reports) iterates over [`Param::ALL`]; adding a parameter
 //! is one entry here, one term in [`crate::georef`] and one arm in the (exhaustive)
-//! derivative match in [`crate::jacobian`].
+//! derivative match in the `jacobian` module.
 //!
 //! Values are held in the units users write them in ([`Unit`]: metres, ppm, degrees,
 //! seconds); [`ErrorParams::si`] converts to SI (radians, metres, seconds, ratio).
@@ -513,6 +513,25 @@ impl IndexMut<Param> for ErrorParams {
     fn index_mut(&mut self, p: Param) -> &mut f64 {
         &mut self.0[p.index()]
     }
+}
+
+/// The parameter table as Markdown (docs/parameters.md is this text; a test keeps them equal).
+pub fn markdown_table() -> String {
+    let mut s = String::from(
+        "| parameter | unit | typical | source of the typical value | seed symbol | enters as |\n|---|---|---|---|---|---|\n",
+    );
+    for p in SPECS.iter() {
+        s.push_str(&format!(
+            "| `{}` | {} | {} | {} | {} | `{}` |\n",
+            p.name,
+            p.unit.symbol(),
+            p.typical,
+            p.typical_source,
+            p.seed_symbol,
+            p.enters_as
+        ));
+    }
+    s
 }
 
 #[cfg(test)]
