@@ -45,6 +45,8 @@ pub struct MapPoint {
     pub lat: f64,
     /// Longitude, degrees.
     pub lon: f64,
+    /// Ellipsoidal height, metres.
+    pub height: f64,
     /// 3D exact displacement per component, metres ([`Param::ALL`] order).
     pub displacement_3d: Vec<f32>,
 }
@@ -195,6 +197,7 @@ impl<'a> SensitivityAnalysis<'a> {
                     index: idx,
                     lat: g.lat.to_degrees(),
                     lon: g.lon.to_degrees(),
+                    height: g.height,
                     displacement_3d: d
                         .exact
                         .iter()

@@ -204,14 +204,19 @@ impl CalibrationDesign {
     /// the east, east across them), one strip north at twice the height, and as patches flat
     /// ground tiles and gable-roof faces sloping 30° towards the four compass points, spread across
     /// the swath (after the usual practice: several strips in both directions, two altitudes,
-    /// sloped roofs; MODEL.md section 7).
+    /// sloped roofs; MODEL.md section 7). The strips are sampled at 1 kHz and 10 scan lines/s
+    /// whatever `strip`'s rates.
     pub fn standard(strip: &NominalStrip) -> Self {
         let swath = 2.0 * strip.flying_height * (0.5 * strip.fov.to_radians()).tan();
         let half = 0.5 * swath;
         let length = strip.length.max(2.0 * swath).min(4000.0);
+        // Pulses are thinned to 1 kHz at 10 lines/s: a calibration uses a few hundred
+        // observations per patch, not every pulse.
         let base = NominalStrip {
             length,
             cross_offset: 0.0,
+            pulse_rate: STANDARD_PULSE_RATE,
+            scan_rate: STANDARD_SCAN_RATE,
             ..*strip
         };
         let strips = vec![
@@ -606,6 +611,11 @@ pub struct CorrelationReport {
     #[serde(skip)]
     scaled: DMatrix<f64>,
 }
+
+/// Pulse rate of the standard design's strips, Hz.
+pub const STANDARD_PULSE_RATE: f64 = 1000.0;
+/// Scan rate of the standard design's strips, lines/s.
+pub const STANDARD_SCAN_RATE: f64 = 10.0;
 
 const NUMERICAL_CONDITION_LIMIT: f64 = 1e10;
 const DEPENDENCY_EIGENVALUE: f64 = 1e-8;

@@ -532,6 +532,49 @@ pub fn scan_angle_sweep(
     Ok(rows)
 }
 
+/// Displacements against flying height: the strip flown at each height (thinned tenfold: the
+/// statistics do not depend on the point density).
+pub fn height_sweep(
+    system: &alscal_model::system::SystemModel,
+    budget: &ErrorBudget,
+    strip: &NominalStrip,
+    heights: &[f64],
+) -> Result<Vec<HeightRow>, SensitivityError> {
+    let mut rows = Vec::new();
+    for &h in heights {
+        let s = NominalStrip {
+            flying_height: h,
+            pulse_rate: (strip.pulse_rate / 10.0).max(20.0 * strip.scan_rate),
+            ..*strip
+        };
+        let t = s.trajectory()?;
+        let ms = s.measurements(system, &t)?;
+        let r = crate::analysis::analyse(system, budget, &t, &ms, None)?;
+        rows.push(HeightRow {
+            flying_height: h,
+            rms_3d: r.parameters.iter().map(|p| p.exact.rms_3d).collect(),
+            rms_horizontal: r.parameters.iter().map(|p| p.exact.rms_horizontal).collect(),
+            rms_vertical: r.parameters.iter().map(|p| p.exact.rms_vertical).collect(),
+        });
+    }
+    Ok(rows)
+}
+
+/// The design-mode additions for a strip: sweeps over flying height and scan angle (1° steps).
+pub fn design_info(
+    system: &alscal_model::system::SystemModel,
+    budget: &ErrorBudget,
+    strip: &NominalStrip,
+    heights: &[f64],
+) -> Result<DesignInfo, SensitivityError> {
+    Ok(DesignInfo {
+        strip: *strip,
+        parameters: Param::ALL.iter().map(|p| p.name().to_string()).collect(),
+        flying_height_sweep: height_sweep(system, budget, strip, heights)?,
+        scan_angle_sweep: scan_angle_sweep(system, budget, strip, 1.0)?,
+    })
+}
+
 /// Runs design mode: the nominal strip, the sweeps over flying height and scan angle.
 pub fn design_mode(
     system: &alscal_model::system::SystemModel,
@@ -542,31 +585,7 @@ pub fn design_mode(
     let trajectory = strip.trajectory()?;
     let measurements = strip.measurements(system, &trajectory)?;
     let report = crate::analysis::analyse(system, budget, &trajectory, &measurements, None)?;
-    let mut flying_height_sweep = Vec::new();
-    for &h in heights {
-        // The statistics do not depend on the point density; a thinner strip is enough.
-        let s = NominalStrip {
-            flying_height: h,
-            pulse_rate: (strip.pulse_rate / 10.0).max(20.0 * strip.scan_rate),
-            ..*strip
-        };
-        let t = s.trajectory()?;
-        let ms = s.measurements(system, &t)?;
-        let r = crate::analysis::analyse(system, budget, &t, &ms, None)?;
-        flying_height_sweep.push(HeightRow {
-            flying_height: h,
-            rms_3d: r.parameters.iter().map(|p| p.exact.rms_3d).collect(),
-            rms_horizontal: r.parameters.iter().map(|p| p.exact.rms_horizontal).collect(),
-            rms_vertical: r.parameters.iter().map(|p| p.exact.rms_vertical).collect(),
-        });
-    }
-    let info = DesignInfo {
-        strip: *strip,
-        parameters: Param::ALL.iter().map(|p| p.name().to_string()).collect(),
-        flying_height_sweep,
-        scan_angle_sweep: scan_angle_sweep(system, budget, strip, 1.0)?,
-    };
-    Ok((report, info))
+    Ok((report, design_info(system, budget, strip, heights)?))
 }
 
 #[cfg(test)]

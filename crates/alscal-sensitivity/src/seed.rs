@@ -74,13 +74,7 @@ pub fn seed_analysis_markdown() -> Result<String, SensitivityError> {
     );
 
     // The correlation analysis of the standard calibration design at the same height and FOV.
-    // The design's pulses are thinned further: the patches are still covered by far more pulses
-    // than the observations kept per patch and strip.
-    let design = CalibrationDesign::standard(&NominalStrip {
-        pulse_rate: 500.0,
-        scan_rate: 10.0,
-        ..strip
-    });
+    let design = CalibrationDesign::standard(&strip);
     let normals = design.normal_matrix(&system)?;
     let c = analyse_design(&system, &budget.typical.0, &normals, design.max_sigma_ratio);
     let _ = writeln!(

@@ -187,7 +187,7 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series], w
         h: height,
         left: 58.0,
         right: 10.0,
-        top: 22.0,
+        top: 34.0 + 11.0 * (series.len().saturating_sub(1) / 4) as f64,
         bottom: 34.0,
         x: (x0, x1),
         y: (y0, y1),
@@ -206,8 +206,8 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series], w
             out,
             r##"<polyline fill="none" stroke="{colour}" stroke-width="1.6" points="{}"/><text x="{:.1}" y="{:.1}" font-size="10" fill="{colour}">{}</text>"##,
             pts.join(" "),
-            f.left + 6.0,
-            f.top + 12.0 + 12.0 * i as f64,
+            f.left + 0.25 * (f.w - f.left - f.right) * (i % 4) as f64,
+            28.0 + 11.0 * (i / 4) as f64,
             escape(&s.name)
         );
     }
