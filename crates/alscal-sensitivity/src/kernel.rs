@@ -65,8 +65,9 @@ pub struct DisplacementKernel<'a> {
 enum Exact {
     /// Only `ρ*`: `M R_LN* d (ρ*_k − ρ*)`.
     Range,
-    /// Only the beam `d(α*, ε)`: `M R_LN* (d_k − d) ρ*`.
-    Beam,
+    /// Only the beam `d(α*, ε)`: `M R_LN* (d_k − d) ρ*`, with `(sin ε_k, cos ε_k)` of the
+    /// perturbed tilt.
+    Beam(f64, f64),
     /// Only `R_LN*`: `M (R_LN*_k − R_LN*) d ρ*`.
     Mounting(Matrix3<f64>),
     /// Only `ΔR_NG`: `R_GW (ΔR_NG_k − ΔR_NG) R_NG b`.
@@ -98,7 +99,10 @@ fn classify(base: &Georeferencer, g: &Georeferencer) -> Exact {
     match changed {
         0 => Exact::None,
         1 if range => Exact::Range,
-        1 if beam => Exact::Beam,
+        1 if beam => {
+            let (st, ct) = g.tilt.sin_cos();
+            Exact::Beam(st, ct)
+        }
         1 if mounting => Exact::Mounting(g.r_ln.m - base.r_ln.m),
         1 if ins => Exact::Ins(g.dr_ng.m - base.dr_ng.m),
         1 if lever => Exact::Lever(g.lever.v - base.lever.v),
@@ -116,21 +120,36 @@ fn classify(base: &Georeferencer, g: &Georeferencer) -> Exact {
 pub fn enu_rotation_at(p: &Vector<Ecef>) -> Matrix3<f64> {
     use alscal_model::geodesy::{WGS84_A, WGS84_B, WGS84_E2, WGS84_EP2, WGS84_F};
     let (x, y, z) = (p.v.x, p.v.y, p.v.z);
-    let r = x.hypot(y);
+    let r = (x * x + y * y).sqrt();
     let (so, co) = if r > 0.0 { (y / r, x / r) } else { (0.0, 1.0) };
     // tan β = z / ((1 − f) r); tan φ = (z + e'² b sin³β) / (r − e² a cos³β); tan β = (1 − f) tan φ.
     let (mut nb, mut db) = (z, (1.0 - WGS84_F) * r);
     let (mut sl, mut cl) = (0.0, 1.0);
     for _ in 0..2 {
-        let h = nb.hypot(db);
+        let h = (nb * nb + db * db).sqrt();
         let (sb, cb) = (nb / h, db / h);
         let n = z + WGS84_EP2 * WGS84_B * sb * sb * sb;
         let d = r - WGS84_E2 * WGS84_A * cb * cb * cb;
-        let hh = n.hypot(d);
+        let hh = (n * n + d * d).sqrt();
         (sl, cl) = (n / hh, d / hh);
         (nb, db) = ((1.0 - WGS84_F) * sl, cl);
     }
     Matrix3::new(-so, co, 0.0, -sl * co, -sl * so, cl, cl * co, cl * so, sl)
+}
+
+/// `(sin x, cos x)`, by their Taylor series for |x| < 1e-3 (terms to x⁶: the remainder is below
+/// 1e-22, under the rounding of the result), by `sin_cos` otherwise.
+#[inline]
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 1e-3 {
+        let x2 = x * x;
+        (
+            x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)),
+            1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0)),
+        )
+    } else {
+        x.sin_cos()
+    }
 }
 
 impl<'a> DisplacementKernel<'a> {
@@ -207,6 +226,8 @@ impl<'a> DisplacementKernel<'a> {
         let eg = enu * f.r_gw; // NED → ENU
         let r_ln = g.r_ln.m;
         let beam_enu = em * (r_ln * f.beam);
+        let alpha_star = g.scan_angle(m.scan_angle);
+        let (sa, ca) = alpha_star.sin_cos();
 
         let mut exact = [[0.0; 3]; N_PARAMS];
         let mut first_order = [[0.0; 3]; N_PARAMS];
@@ -217,7 +238,14 @@ impl<'a> DisplacementKernel<'a> {
             let e: Vector3<f64> = match &self.exact[k] {
                 Exact::None => Vector3::zeros(),
                 Exact::Range => beam_enu * (gk.range(m.range) - f.range),
-                Exact::Beam => em * (r_ln * (gk.beam(m.scan_angle).v - f.beam)) * f.range,
+                Exact::Beam(st, ct) => {
+                    // α*_k = α* + δ: sin and cos by the addition formulas, δ being small.
+                    let delta = gk.scan_angle(m.scan_angle) - alpha_star;
+                    let (sd, cd) = small_sin_cos(delta);
+                    let (sk, ck) = (sa * cd + ca * sd, ca * cd - sa * sd);
+                    let dk = Vector3::new(ck * st, sk, ck * ct);
+                    em * (r_ln * (dk - f.beam)) * f.range
+                }
                 Exact::Mounting(dr) => em * (dr * f.beam) * f.range,
                 Exact::Ins(dr) => eg * (dr * f.r_ng_body),
                 Exact::Lever(da) => em * da,
@@ -308,6 +336,15 @@ mod tests {
                 let got = Vector3::from(d.exact[p.index()]);
                 assert!((got - expected).norm() < 1e-7, "{p} at {i}: {got:?} vs {expected:?}");
             }
+        }
+    }
+
+    #[test]
+    fn small_angle_sine_and_cosine_are_exact_to_rounding() {
+        for x in [0.0, 1e-12, -3e-7, 5e-5, 9.99e-4, -9.99e-4, 0.002, -0.5] {
+            let (s, c) = small_sin_cos(x);
+            assert!((s - x.sin()).abs() <= 2e-19_f64.max(x.abs() * 1e-16), "{x}");
+            assert!((c - x.cos()).abs() <= 2e-16, "{x}");
         }
     }
 
