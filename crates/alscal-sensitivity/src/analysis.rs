@@ -100,15 +100,7 @@ impl<'a> SensitivityAnalysis<'a> {
         let kernel = &self.kernel;
         if let Some(out) = per_point.as_deref_mut() {
             out.clear();
-            out.resize(
-                measurements.len(),
-                PointDisplacements {
-                    point: alscal_model::frames::Vector::zeros(),
-                    exact: [[0.0; 3]; N_PARAMS],
-                    first_order: [[0.0; 3]; N_PARAMS],
-                    time_offset_fallback: false,
-                },
-            );
+            out.resize(measurements.len(), PointDisplacements::default());
         }
         let work = |(c, (ms, out)): (usize, (&[Measurement], Option<&mut [PointDisplacements]>))| {
             let mut r = ChunkResult {
@@ -122,16 +114,22 @@ impl<'a> SensitivityAnalysis<'a> {
             // With strips, points go to their strip's statistics only (the overall figures are
             // their merge); the current strip's are kept at hand, as strips come in runs.
             let mut current: Option<(u32, DisplacementStats)> = None;
+            let mut local = PointDisplacements::default();
             for (i, m) in ms.iter().enumerate() {
                 let index = c * SUB_CHUNK + i;
-                let d = kernel
-                    .evaluate(m, &mut hints)
+                let d: &mut PointDisplacements = match out.as_deref_mut() {
+                    Some(o) => &mut o[i],
+                    None => &mut local,
+                };
+                kernel
+                    .evaluate_into(m, &mut hints, d)
                     .map_err(|source| SensitivityError::Measurement {
                         index: first + index as u64,
                         time: m.time,
                         source,
                     })?;
-                r.profile.add(m.scan_angle, &d);
+                let d: &PointDisplacements = d;
+                r.profile.add(m.scan_angle, d);
                 if d.time_offset_fallback {
                     r.fallbacks += 1;
                 }
@@ -139,21 +137,18 @@ impl<'a> SensitivityAnalysis<'a> {
                     Some(s) => {
                         let strip = s[index];
                         match &mut current {
-                            Some((cs, st)) if *cs == strip => st.add(&d),
+                            Some((cs, st)) if *cs == strip => st.add(d),
                             _ => {
                                 if let Some((cs, st)) = current.take() {
                                     r.strips.entry(cs).or_default().merge(&st);
                                 }
                                 let mut st = DisplacementStats::default();
-                                st.add(&d);
+                                st.add(d);
                                 current = Some((strip, st));
                             }
                         }
                     }
-                    None => r.overall.add(&d),
-                }
-                if let Some(o) = out.as_deref_mut() {
-                    o[i] = d;
+                    None => r.overall.add(d),
                 }
             }
             if let Some((cs, st)) = current.take() {
@@ -256,15 +251,15 @@ fn summaries(st: &DisplacementStats, typical: &[f64; N_PARAMS]) -> Vec<Parameter
         .iter()
         .map(|p| {
             let k = p.index();
-            let lin = st.linearisation[k].summary();
+            let (lin_rms, lin_max) = st.linearisation(k);
             ParameterSummary {
                 name: p.name().to_string(),
                 unit: p.unit().symbol().to_string(),
                 typical: typical[k],
                 exact: st.exact[k].summary(),
                 first_order: st.first_order[k].summary(),
-                linearisation_rms_3d: lin.rms_3d,
-                linearisation_max_3d: lin.max_3d,
+                linearisation_rms_3d: lin_rms,
+                linearisation_max_3d: lin_max,
             }
         })
         .collect()

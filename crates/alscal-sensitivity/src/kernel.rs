@@ -23,6 +23,7 @@
 //! (unperturbed) ground point `P`.
 
 use alscal_model::frames::{Ecef, Vector};
+use alscal_model::geodesy::{geodetic_to_ecef_trig, r_gw_trig};
 use alscal_model::georef::{Georeferencer, Measurement};
 use alscal_model::jacobian::{JacobianEvaluator, PointJacobian};
 use alscal_model::params::{Param, N_PARAMS};
@@ -46,12 +47,28 @@ pub struct PointDisplacements {
     pub time_offset_fallback: bool,
 }
 
+impl Default for PointDisplacements {
+    fn default() -> Self {
+        Self {
+            point: Vector::zeros(),
+            exact: [[0.0; 3]; N_PARAMS],
+            first_order: [[0.0; 3]; N_PARAMS],
+            time_offset_fallback: false,
+        }
+    }
+}
+
 /// Everything that is constant over a survey: the system, its typical errors and the trajectory.
 #[derive(Clone, Debug)]
 pub struct DisplacementKernel<'a> {
     trajectory: &'a Trajectory,
     /// The trajectory's rate per segment (constant within one).
     rates: Vec<PoseRate>,
+    /// Per segment, the body rotation over the time-offset perturbation, `exp([ω]× δt_typ)`
+    /// (empty when the budget's time offset is zero).
+    time_rotations: Vec<Matrix3<f64>>,
+    /// The time-offset perturbation `δt_typ`, seconds.
+    time_step: f64,
     jacobian: JacobianEvaluator,
     base: Georeferencer,
     perturbed: [Georeferencer; N_PARAMS],
@@ -163,7 +180,7 @@ impl<'a> DisplacementKernel<'a> {
         });
         let exact = perturbed.map(|g| classify(&base, &g));
         let samples = trajectory.samples();
-        let rates = samples
+        let rates: Vec<PoseRate> = samples
             .windows(2)
             .map(|w| {
                 trajectory
@@ -171,9 +188,20 @@ impl<'a> DisplacementKernel<'a> {
                     .expect("a segment's midpoint lies in the trajectory")
             })
             .collect();
+        let time_step = budget.typical(Param::TimeOffset) * Param::TimeOffset.unit().to_si();
+        let time_rotations = if time_step != 0.0 {
+            rates
+                .iter()
+                .map(|r: &PoseRate| nalgebra::Rotation3::new(r.omega_body * time_step).into_inner())
+                .collect()
+        } else {
+            Vec::new()
+        };
         Self {
             trajectory,
             rates,
+            time_rotations,
+            time_step,
             jacobian: JacobianEvaluator::new(system),
             base,
             perturbed,
@@ -200,6 +228,19 @@ impl<'a> DisplacementKernel<'a> {
     /// between sequential calls (one for `t + δt`, one for `t + δt + δt_typ`).
     #[inline]
     pub fn evaluate(&self, m: &Measurement, hints: &mut [usize; 2]) -> Result<PointDisplacements, ModelError> {
+        let mut out = PointDisplacements::default();
+        self.evaluate_into(m, hints, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`DisplacementKernel::evaluate`], writing into `out` (no copy of the 1 KB result).
+    #[inline]
+    pub fn evaluate_into(
+        &self,
+        m: &Measurement,
+        hints: &mut [usize; 2],
+        out: &mut PointDisplacements,
+    ) -> Result<(), ModelError> {
         if !(m.range.is_finite() && m.scan_angle.is_finite()) {
             let (field, value) = if m.range.is_finite() {
                 ("scan_angle", m.scan_angle)
@@ -229,9 +270,14 @@ impl<'a> DisplacementKernel<'a> {
         let alpha_star = g.scan_angle(m.scan_angle);
         let (sa, ca) = alpha_star.sin_cos();
 
-        let mut exact = [[0.0; 3]; N_PARAMS];
-        let mut first_order = [[0.0; 3]; N_PARAMS];
-        let mut time_offset_fallback = false;
+        out.point = point;
+        out.time_offset_fallback = false;
+        let PointDisplacements {
+            exact,
+            first_order,
+            time_offset_fallback,
+            ..
+        } = out;
         for (k, gk) in self.perturbed.iter().enumerate() {
             let fo = first.column(k) * self.typical[k];
             first_order[k] = [fo.x, fo.y, fo.z];
@@ -257,25 +303,48 @@ impl<'a> DisplacementKernel<'a> {
                     let q = g.gnss_bias.v + g.dr_ng.m * f.r_ng_body;
                     eg * (qk - q)
                 }
-                Exact::Time => match self
-                    .trajectory
-                    .interpolate_hinted(m.time + gk.time_offset, &mut hints[1])
-                {
-                    Ok(pose_k) => enu * (gk.point_at_pose(&pose_k, m.range, m.scan_angle) - point).v,
-                    Err(_) => {
-                        time_offset_fallback = true;
-                        fo
+                Exact::Time => {
+                    let seg = hints[0];
+                    let end = self.trajectory.samples()[seg + 1].time;
+                    if tau + self.time_step <= end && tau + self.time_step >= self.trajectory.samples()[seg].time {
+                        // Within the segment the interpolation is linear in latitude, longitude
+                        // and height and turns the body at the constant rate ω (slerp), so the
+                        // pose at τ + δt is the pose at τ moved by the rates and turned by
+                        // exp([ω]× δt): the interpolation itself, without a second search.
+                        let rate = &self.rates[seg];
+                        let pos = &pose.position;
+                        let (dl, dlo) = (rate.lat * self.time_step, rate.lon * self.time_step);
+                        let (sd, cd) = small_sin_cos(dl);
+                        let (sod, cod) = small_sin_cos(dlo);
+                        let (sl, cl) = pos.lat.sin_cos();
+                        let (so, co) = pos.lon.sin_cos();
+                        let (slk, clk) = (sl * cd + cl * sd, cl * cd - sl * sd);
+                        let (sok, cok) = (so * cod + co * sod, co * cod - so * sod);
+                        let hk = pos.height + rate.height * self.time_step;
+                        let t_w = geodetic_to_ecef_trig(sl, cl, so, co, pos.height);
+                        let t_wk = geodetic_to_ecef_trig(slk, clk, sok, cok, hk);
+                        let r_gwk = r_gw_trig(slk, clk, sok, cok).m;
+                        let r_ngk = f.r_ng * self.time_rotations[seg];
+                        let q = g.gnss_bias.v + g.dr_ng.m * f.r_ng_body;
+                        let qk = g.gnss_bias.v + g.dr_ng.m * (r_ngk * f.body);
+                        enu * ((t_wk - t_w).v + r_gwk * qk - f.r_gw * q)
+                    } else {
+                        match self
+                            .trajectory
+                            .interpolate_hinted(m.time + gk.time_offset, &mut hints[1])
+                        {
+                            Ok(pose_k) => enu * (gk.point_at_pose(&pose_k, m.range, m.scan_angle) - point).v,
+                            Err(_) => {
+                                *time_offset_fallback = true;
+                                fo
+                            }
+                        }
                     }
-                },
+                }
             };
             exact[k] = [e.x, e.y, e.z];
         }
-        Ok(PointDisplacements {
-            point,
-            exact,
-            first_order,
-            time_offset_fallback,
-        })
+        Ok(())
     }
 }
 

@@ -164,8 +164,15 @@ pub fn sensitivity_csv(report: &SensitivityReport) -> String {
     out
 }
 
+/// Millimetres to 0.1 mm; a value that rounds to zero prints as `0.0` whatever its sign (the sign
+/// of a rounding residue is not information, and would make generated documents flicker).
 fn mm(v: f64) -> String {
-    format!("{:.1}", v * 1000.0)
+    let s = format!("{:.1}", v * 1000.0);
+    if s == "-0.0" {
+        "0.0".into()
+    } else {
+        s
+    }
 }
 
 /// A Markdown table of the displacements (millimetres) and the ranking.

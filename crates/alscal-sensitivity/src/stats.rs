@@ -84,8 +84,8 @@ pub struct DisplacementStats {
     pub exact: [Accumulator; N_PARAMS],
     /// First-order displacement `J p_typ`.
     pub first_order: [Accumulator; N_PARAMS],
-    /// Their difference.
-    pub linearisation: [Accumulator; N_PARAMS],
+    /// Their difference: sum of squares and maximum of its 3D length.
+    pub linearisation: [(f64, f64); N_PARAMS],
 }
 
 impl Default for DisplacementStats {
@@ -93,7 +93,7 @@ impl Default for DisplacementStats {
         Self {
             exact: [Accumulator::default(); N_PARAMS],
             first_order: [Accumulator::default(); N_PARAMS],
-            linearisation: [Accumulator::default(); N_PARAMS],
+            linearisation: [(0.0, 0.0); N_PARAMS],
         }
     }
 }
@@ -106,7 +106,11 @@ impl DisplacementStats {
             let (e, f) = (&d.exact[k], &d.first_order[k]);
             self.exact[k].add(e);
             self.first_order[k].add(f);
-            self.linearisation[k].add(&[e[0] - f[0], e[1] - f[1], e[2] - f[2]]);
+            let (a, b, c) = (e[0] - f[0], e[1] - f[1], e[2] - f[2]);
+            let l2 = a * a + b * b + c * c;
+            let lin = &mut self.linearisation[k];
+            lin.0 += l2;
+            lin.1 = lin.1.max(l2);
         }
     }
     /// Combines two sets.
@@ -114,12 +118,18 @@ impl DisplacementStats {
         for k in 0..N_PARAMS {
             self.exact[k].merge(&o.exact[k]);
             self.first_order[k].merge(&o.first_order[k]);
-            self.linearisation[k].merge(&o.linearisation[k]);
+            self.linearisation[k].0 += o.linearisation[k].0;
+            self.linearisation[k].1 = self.linearisation[k].1.max(o.linearisation[k].1);
         }
     }
     /// Number of points.
     pub fn count(&self) -> u64 {
         self.exact[0].count()
+    }
+    /// RMS and maximum of the 3D difference between exact and first order, component `k`, metres.
+    pub fn linearisation(&self, k: usize) -> (f64, f64) {
+        let n = self.count().max(1) as f64;
+        ((self.linearisation[k].0 / n).sqrt(), self.linearisation[k].1.sqrt())
     }
 }
 
