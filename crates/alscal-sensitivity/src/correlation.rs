@@ -713,7 +713,7 @@ pub fn analyse_design(
     singular_values.sort_by(|a, b| b.total_cmp(a));
     let condition_number = full.condition();
     let dependencies = full
-        .null_directions(DEPENDENCY_EIGENVALUE)
+        .sparse_null_directions(DEPENDENCY_EIGENVALUE)
         .into_iter()
         .map(|(ev, v)| Dependency {
             eigenvalue: ev,
@@ -865,6 +865,8 @@ fn advice(k: Param, partner: Param) -> &'static str {
 
 /// The eigen-decomposition of a unit-diagonal subset of the scaled normal matrix.
 struct Solved {
+    /// The unit-diagonal normal matrix of the subset.
+    c: DMatrix<f64>,
     index: Vec<usize>,
     /// 1/√N_ii of the subset (0 for an unseen candidate).
     inv_sqrt_diag: Vec<f64>,
@@ -894,7 +896,7 @@ impl Solved {
                 c[(a, b)] = scaled[(index[a], index[b])] * inv_sqrt_diag[a] * inv_sqrt_diag[b];
             }
         }
-        let eig = c.symmetric_eigen();
+        let eig = c.clone().symmetric_eigen();
         let eigenvalues: Vec<f64> = eig.eigenvalues.iter().cloned().collect();
         let max = eigenvalues.iter().cloned().fold(0.0, f64::max);
         let mut pinv = DMatrix::zeros(n, n);
@@ -905,6 +907,7 @@ impl Solved {
             }
         }
         Self {
+            c,
             index: index.to_vec(),
             inv_sqrt_diag,
             eigenvalues,
@@ -950,6 +953,48 @@ impl Solved {
             .collect();
         out.sort_by(|a, b| a.0.total_cmp(&b.0));
         out
+    }
+
+    /// The same null space in a sparse basis (reduced row echelon form of the basis vectors),
+    /// so that each direction names the few parameters that make it up; each with its Rayleigh
+    /// quotient `vᵀ C v` (how close to zero the direction is).
+    fn sparse_null_directions(&self, tol: f64) -> Vec<(f64, Vec<f64>)> {
+        let mut rows: Vec<Vec<f64>> = self.null_directions(tol).into_iter().map(|(_, v)| v).collect();
+        let (k, n) = (rows.len(), self.index.len());
+        let mut r = 0;
+        for col in 0..n {
+            if r == k {
+                break;
+            }
+            let best = (r..k)
+                .max_by(|&a, &b| rows[a][col].abs().total_cmp(&rows[b][col].abs()))
+                .expect("r < k");
+            if rows[best][col].abs() < 1e-3 {
+                continue;
+            }
+            rows.swap(r, best);
+            let p = rows[r][col];
+            rows[r].iter_mut().for_each(|x| *x /= p);
+            for i in 0..k {
+                if i != r {
+                    let f = rows[i][col];
+                    if f != 0.0 {
+                        for j in 0..n {
+                            rows[i][j] -= f * rows[r][j];
+                        }
+                    }
+                }
+            }
+            r += 1;
+        }
+        rows.into_iter()
+            .map(|mut v| {
+                let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                v.iter_mut().for_each(|x| *x /= norm);
+                let dv = nalgebra::DVector::from_vec(v.clone());
+                ((dv.transpose() * &self.c * &dv)[(0, 0)], v)
+            })
+            .collect()
     }
 }
 
