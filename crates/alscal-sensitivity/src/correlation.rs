@@ -979,8 +979,9 @@ impl Solved {
                 if i != r {
                     let f = rows[i][col];
                     if f != 0.0 {
-                        for j in 0..n {
-                            rows[i][j] -= f * rows[r][j];
+                        let pivot_row = rows[r].clone();
+                        for (x, y) in rows[i].iter_mut().zip(&pivot_row) {
+                            *x -= f * y;
                         }
                     }
                 }
