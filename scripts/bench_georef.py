@@ -43,6 +43,10 @@ header[24:32] = a.points.to_bytes(8, "little")
 with open(os.path.join(d, "meas.alsm"), "wb") as f:
     f.write(header); m.tofile(f)
 open(os.path.join(d, "system.toml"), "w").write("[errors]\nboresight = [0.3, 0.3, 0.3]\nrange_bias = 0.02\n")
+# Free the generated arrays: the child's peak RSS as the kernel reports it includes what the
+# forked Python image held before exec.
+del m, traj, t, s
+import gc; gc.collect()
 
 def run(out):
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
@@ -52,8 +56,9 @@ def run(out):
                     "--output", os.path.join(d, out), "--quiet"], check=True)
     el = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    print(f"{out}: {a.points} points in {el:.2f} s = {a.points / el / 1e6:.2f} M points/s, "
-          f"peak RSS {peak / 1024:.0f} MB" + ("" if peak > before else " (max over children so far)"))
+    print(f"{out}: {a.points} points in {el:.2f} s wall = {a.points / el / 1e6:.2f} M points/s; "
+          f"peak RSS {peak / 1024:.0f} MB" + ("" if peak > before else " (max over children so far)")
+          + f"; load average {os.getloadavg()[0]:.1f}")
     os.remove(os.path.join(d, out))
 
 run("out.las")
