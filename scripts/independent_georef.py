@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""An independent implementation of MODEL.md sections 3-4, run against `alscal georef` through
+its files (CSV in, CSV out), as the project's external checks do: random trajectories with
+headings crossing north, random systems with every error non-zero, both trajectory references,
+ranges 50 m - 6 km, scan angles +-75 deg, latitudes equator to 89 deg.
+
+Geodetic -> ECEF by PROJ (pyproj), rotations written out from MODEL.md, attitude interpolation
+by quaternion slerp written here. Usage: python3 scripts/independent_georef.py target/release/alscal
+"""
+import math, os, random, subprocess, sys, tempfile
+import numpy as np
+import pyproj
+
+exe = sys.argv[1] if len(sys.argv) > 1 else "target/release/alscal"
+rng = random.Random(7)
+to_ecef = pyproj.Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True)
+
+def Rx(a):
+    c, s = math.cos(a), math.sin(a); return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+def Ry(a):
+    c, s = math.cos(a), math.sin(a); return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+def Rz(a):
+    c, s = math.cos(a), math.sin(a); return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+def rpy(r, p, y):  # degrees
+    return Rz(math.radians(y)) @ Ry(math.radians(p)) @ Rx(math.radians(r))
+
+def mat_to_quat(m):
+    w = math.sqrt(max(0.0, 1 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
+    x = math.copysign(math.sqrt(max(0.0, 1 + m[0, 0] - m[1, 1] - m[2, 2])) / 2, m[2, 1] - m[1, 2])
+    y = math.copysign(math.sqrt(max(0.0, 1 - m[0, 0] + m[1, 1] - m[2, 2])) / 2, m[0, 2] - m[2, 0])
+    z = math.copysign(math.sqrt(max(0.0, 1 - m[0, 0] - m[1, 1] + m[2, 2])) / 2, m[1, 0] - m[0, 1])
+    q = np.array([w, x, y, z]); return q / np.linalg.norm(q)
+def quat_to_mat(q):
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+def slerp(q0, q1, u):
+    d = float(np.dot(q0, q1))
+    if d < 0: q1, d = -q1, -d
+    if d > 1 - 1e-15: q = q0 + u * (q1 - q0); return q / np.linalg.norm(q)
+    th = math.acos(d)
+    return (math.sin((1 - u) * th) * q0 + math.sin(u * th) * q1) / math.sin(th)
+
+def ned_to_ecef(lat, lon):
+    la, lo = math.radians(lat), math.radians(lon)
+    N = [-math.sin(la) * math.cos(lo), -math.sin(la) * math.sin(lo), math.cos(la)]
+    E = [-math.sin(lo), math.cos(lo), 0.0]
+    D = [-math.cos(la) * math.cos(lo), -math.cos(la) * math.sin(lo), -math.sin(la)]
+    return np.array([N, E, D]).T
+
+d = tempfile.mkdtemp(prefix="alscal-indep-")
+worst = 0.0
+cases = 0
+for case in range(40):
+    lat0 = rng.uniform(0, 89) * rng.choice([1, -1])
+    lon0 = rng.uniform(-180, 180)
+    n_ep = 6
+    dt = rng.uniform(0.005, 1.0)
+    t0 = rng.uniform(1000, 500000)
+    hd0 = rng.uniform(-8, 8)
+    epochs = []
+    for k in range(n_ep):
+        hd = (hd0 + k * rng.uniform(-3, 3)) % 360  # crosses north in most cases
+        epochs.append((t0 + k * dt, lat0 + k * rng.uniform(-2e-4, 2e-4), lon0 + k * rng.uniform(-2e-4, 2e-4),
+                       rng.uniform(300, 6000), rng.uniform(-10, 10), rng.uniform(-8, 8), hd))
+    with open(f"{d}/traj.csv", "w") as f:
+        f.write("time,lat,lon,height,roll,pitch,heading,ignored\n")
+        for e in epochs:
+            f.write(",".join(repr(v) for v in e) + ",0\n")
+    E = {"range_bias": rng.uniform(-0.1, 0.1), "range_scale_ppm": rng.uniform(-50, 50),
+         "scan_angle_offset": rng.uniform(-0.1, 0.1), "scan_angle_scale_ppm": rng.uniform(-300, 300),
+         "scan_plane_tilt": rng.uniform(-0.1, 0.1), "time_offset": rng.uniform(-1e-3, 1e-3) * min(dt, 0.5)}
+    V = {k: [rng.uniform(-s, s) for _ in range(3)] for k, s in
+         [("boresight", 0.5), ("ins_attitude", 0.05), ("lever_arm_scanner", 0.1), ("lever_arm_antenna", 0.1),
+          ("gnss_bias_ned", 0.3)]}
+    mount = [rng.uniform(-5, 5) for _ in range(3)]
+    aL = [rng.uniform(-2, 2) for _ in range(3)]
+    aG = [rng.uniform(-2, 2) for _ in range(3)]
+    ref = rng.choice(["imu", "antenna"])
+    with open(f"{d}/sys.toml", "w") as f:
+        f.write(f'[trajectory]\nreference = "{ref}"\n[lever_arms]\nscanner = {aL!r}\nantenna = {aG!r}\n')
+        f.write(f"[mounting]\nroll = {mount[0]!r}\npitch = {mount[1]!r}\nyaw = {mount[2]!r}\n[errors]\n")
+        for k, v in E.items(): f.write(f"{k} = {v!r}\n")
+        for k, v in V.items(): f.write(f"{k} = {v!r}\n")
+    meas = []
+    for i in range(50):
+        t = t0 + dt * rng.uniform(0.01, n_ep - 1.01)
+        meas.append((t, rng.uniform(50, 6000), rng.uniform(-75, 75)))
+    with open(f"{d}/meas.csv", "w") as f:
+        f.write("time,range,scan_angle\n")
+        for m in meas: f.write(",".join(repr(v) for v in m) + "\n")
+    subprocess.run([exe, "georef", "--trajectory", f"{d}/traj.csv", "--measurements", f"{d}/meas.csv",
+                    "--system", f"{d}/sys.toml", "--output", f"{d}/out.csv", "--quiet"], check=True)
+    out = np.genfromtxt(f"{d}/out.csv", delimiter=",", names=True)
+    for (t, rho, alpha), row in zip(meas, out):
+        tq = t + E["time_offset"]
+        k = min(int((tq - t0) // dt), n_ep - 2)
+        a, b = epochs[k], epochs[k + 1]
+        u = (tq - a[0]) / (b[0] - a[0])
+        lat = a[1] + u * (b[1] - a[1])
+        dl = (b[2] - a[2] + 180) % 360 - 180
+        lon = a[2] + u * dl
+        h = a[3] + u * (b[3] - a[3])
+        q = slerp(mat_to_quat(rpy(a[4], a[5], a[6])), mat_to_quat(rpy(b[4], b[5], b[6])), u)
+        R_NG = quat_to_mat(q)
+        R_GW = ned_to_ecef(lat, lon)
+        rs = rho * (1 + E["range_scale_ppm"] * 1e-6) + E["range_bias"]
+        al = math.radians(alpha * (1 + E["scan_angle_scale_ppm"] * 1e-6) + E["scan_angle_offset"])
+        dvec = Ry(math.radians(E["scan_plane_tilt"])) @ np.array([0, math.sin(al), math.cos(al)])
+        R_LN = rpy(*V["boresight"]) @ rpy(*mount)
+        dR_NG = rpy(*V["ins_attitude"])
+        a_L = np.array(aL) + np.array(V["lever_arm_scanner"])
+        a_G = (np.array(aG) if ref == "antenna" else np.zeros(3)) + np.array(V["lever_arm_antenna"])
+        tW = np.array(to_ecef.transform(lon, lat, h))
+        P = tW + R_GW @ np.array(V["gnss_bias_ned"]) + R_GW @ dR_NG @ R_NG @ (R_LN @ dvec * rs + a_L - a_G)
+        got = np.array([row["x"], row["y"], row["z"]])
+        worst = max(worst, float(np.linalg.norm(got - P)))
+        cases += 1
+print(f"independent MODEL.md implementation vs alscal georef: {cases} points, worst difference {worst * 1000:.6f} mm")
+assert worst < 1e-3, worst
