@@ -75,7 +75,7 @@ pub fn radii(lat: f64) -> (f64, f64) {
 /// A geographic (WGS84, EPSG:4326) DEM centred on `(lat0_deg, lon0_deg)` covering at least
 /// `size = [east, north]` metres with cells of about `cell` metres.
 pub fn generate(spec: &TerrainSpec, lat0_deg: f64, lon0_deg: f64, size: [f64; 2], cell: f64) -> Result<Dem, DemError> {
-    if !(cell > 0.0 && size[0] > 0.0 && size[1] > 0.0) || !(lat0_deg.abs() < 89.0) {
+    if !(cell > 0.0 && size[0] > 0.0 && size[1] > 0.0 && lat0_deg.abs() < 89.0) {
         return Err(DemError::Invalid(format!(
             "generated terrain needs positive size and cell and |lat| < 89°, got size {size:?}, cell {cell}, lat {lat0_deg}"
         )));
