@@ -27,7 +27,10 @@ fn dem_hills_geographic_float32_with_nodata() {
     assert!(cell_e > 5.0 && cell_e < 15.0, "{cell_e}");
     assert!(t.dy < 0.0);
     let (lo, hi) = dem.grid.min_max().unwrap();
-    assert!(lo >= 137.0 && lo <= 140.0 && hi >= 166.0 && hi <= 169.0, "{lo} {hi}");
+    assert!(
+        (137.0..=140.0).contains(&lo) && (166.0..=169.0).contains(&hi),
+        "{lo} {hi}"
+    );
     // Nodata is recognised: the file has nodata nodes, and none of the −999999 survive as heights.
     assert!(dem.grid.nodata_count() > 0);
     assert!(lo > -1000.0);
@@ -53,7 +56,10 @@ fn helios_dem_projected_utm32n() {
     // Heidelberg: easting ~ 470–500 km, northing ~ 5460–5490 km in UTM 32N.
     assert!(x0 > 400_000.0 && x1 < 600_000.0 && y0 > 5_400_000.0 && y1 < 5_550_000.0);
     let (lo, hi) = dem.grid.min_max().unwrap();
-    assert!(lo >= 33.0 && lo <= 35.0 && hi >= 580.0 && hi <= 582.0, "{lo} {hi}");
+    assert!(
+        (33.0..=35.0).contains(&lo) && (580.0..=582.0).contains(&hi),
+        "{lo} {hi}"
+    );
 }
 
 #[test]
