@@ -6,8 +6,14 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod flight;
+pub mod navigation;
+pub mod scanner;
 pub mod scenario;
 pub mod scene;
+pub mod simulate;
 pub mod terrain;
 
 pub use error::SimError;
+pub use scenario::Scenario;
+pub use simulate::{PulseRecord, PulseSink, Simulation, Summary};
