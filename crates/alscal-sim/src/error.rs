@@ -29,6 +29,9 @@ pub enum SimError {
     /// The model rejected a trajectory (internal: the generated trajectory is invalid).
     #[error("trajectory: {0}")]
     Model(#[from] alscal_model::ModelError),
+    /// Writing an output file failed (the message names the file).
+    #[error(transparent)]
+    Format(#[from] alscal_formats::FormatError),
     /// Writing an output failed.
     #[error("{}: {message}", path.display())]
     Output {

@@ -8,6 +8,7 @@
 pub mod error;
 pub mod flight;
 pub mod navigation;
+pub mod output;
 pub mod scanner;
 pub mod scenario;
 pub mod scene;

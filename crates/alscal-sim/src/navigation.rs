@@ -142,7 +142,12 @@ pub fn record(
         .map(|_| {
             let mut b = [0.0; 3];
             for (k, v) in b.iter_mut().enumerate() {
-                *v = tv.gnss_bias_per_strip[k] * rng.sample::<f64, _>(StandardNormal);
+                let w: f64 = rng.sample(StandardNormal);
+                *v = if tv.gnss_bias_per_strip[k] > 0.0 {
+                    tv.gnss_bias_per_strip[k] * w
+                } else {
+                    0.0
+                };
             }
             b
         })

@@ -179,7 +179,7 @@ pub struct BuildingsConfig {
 impl Default for BuildingsConfig {
     fn default() -> Self {
         Self {
-            count: 60,
+            count: 100,
             area: [900.0, 900.0],
             length: [14.0, 40.0],
             width: [9.0, 18.0],

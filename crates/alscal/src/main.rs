@@ -31,6 +31,8 @@ enum Command {
     Demo(commands::demo::DemoArgs),
     /// Georeference laser measurements with a trajectory and a system file (seed eq. 2).
     Georef(commands::georef::GeorefArgs),
+    /// Simulate a survey (flight, scanner, terrain, buildings, every error) with its ground truth.
+    Simulate(commands::simulate::SimulateArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +40,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Demo(a) => commands::demo::run(a),
         Command::Georef(a) => commands::georef::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
