@@ -331,11 +331,26 @@ impl Scene {
     /// The first hit of the pulse leaving `o` along the unit vector `u` (both ECEF) within `max_range`.
     #[inline]
     pub fn cast(&self, o: &Vector3<f64>, u: &Vector3<f64>, max_range: f64) -> Option<Hit> {
+        let g = ecef_to_geodetic(&Vector::<Ecef>::from_raw(*o));
+        self.cast_near(o, u, max_range, &g, 0.0)
+    }
+
+    /// As [`Scene::cast`], given the geodetic position `near` of a point within `distance` metres
+    /// of `o` (see [`Terrain::intersect_from`]).
+    #[inline]
+    pub fn cast_near(
+        &self,
+        o: &Vector3<f64>,
+        u: &Vector3<f64>,
+        max_range: f64,
+        near: &Geodetic,
+        distance: f64,
+    ) -> Option<Hit> {
         let ol = self.frame.to_local(o);
         let ul = self.frame.r * u;
         let building = self.bvh.intersect(&ol, &ul, 0.0, max_range);
         let limit = building.map_or(max_range, |(t, _)| t);
-        if let Some(th) = self.terrain.intersect(o, u, 0.0, limit) {
+        if let Some(th) = self.terrain.intersect_from(o, u, 0.0, limit, near, distance) {
             return Some(Hit {
                 range: th.s,
                 surface: Surface::Terrain,

@@ -448,6 +448,8 @@ struct Kernel<'a> {
     scan: Scan,
     /// True scanner lever arm `a_L* = a_L + Δa_L`, body frame.
     a_l: Vector3<f64>,
+    /// `|a_L*|`: how far the scanner origin is from the trajectory point.
+    a_l_norm: f64,
     /// True mounting `R_LN* = ΔR_LN R_LN`.
     r_ln: Matrix3<f64>,
     tilt: f64,
@@ -473,6 +475,7 @@ impl<'a> Kernel<'a> {
             sim,
             scan: Scan::new(sc),
             a_l: sim.truth_system.lever_arm_scanner.v + Vector3::from(e.si3(Param::LeverArmScannerX)),
+            a_l_norm: (sim.truth_system.lever_arm_scanner.v + Vector3::from(e.si3(Param::LeverArmScannerX))).norm(),
             r_ln: RollPitchYaw::new(br, bp, by).matrix() * sim.truth_system.mounting.matrix(),
             tilt: e.si(Param::ScanPlaneTilt),
             range_bias: e.si(Param::RangeBias),
@@ -515,7 +518,7 @@ impl<'a> Kernel<'a> {
                 d = perturb_within_cone(&d, 0.5 * self.divergence, &mut rng);
             }
             let u = m * d;
-            let Some(hit) = sim.scene.cast(&o, &u, self.max_range) else {
+            let Some(hit) = sim.scene.cast_near(&o, &u, self.max_range, &g, self.a_l_norm) else {
                 continue;
             };
             c.hits += 1;

@@ -19,7 +19,9 @@
 //! 2. **Path.** The clipped part, in pieces of at most 1.5 km, is mapped through exact
 //!    ECEF→geodetic at its ends and middle, and each of (column, row, h) is interpolated by the
 //!    quadratic through these three nodes. The quadratic's error is third order,
-//!    `≈ 0.2 L³/R²` = 16 µm for `L` = 1.5 km.
+//!    `≈ 0.2 L³/R²` = 16 µm for `L` = 1.5 km. A piece shorter than 100 m (the usual case: the
+//!    slab of a DEM with tens of metres of relief) uses the straight line between its exact ends,
+//!    whose error is at most `L²/(8R)` = 0.2 mm, before the refinement.
 //! 3. **Cells.** The cells under the path are visited in order (a 2-D DDA along the path's chord);
 //!    in each, the path is the straight segment between its entry and exit points and
 //!    `f(t) = z(t) − H(u(t), v(t))` is a quadratic in `t` (the bilinear patch's `uv` term), whose
@@ -36,13 +38,15 @@
 use alscal_dem::generate::radii;
 use alscal_dem::{Crs, Dem};
 use alscal_model::frames::{Ecef, Vector};
-use alscal_model::geodesy::ecef_to_geodetic;
+use alscal_model::geodesy::{ecef_to_geodetic, Geodetic};
 use nalgebra::Vector3;
 
 /// Margin added above and below the DEM's height range when clipping the ray, metres.
 const SLAB_MARGIN: f64 = 1.0;
 /// Longest piece of ray mapped by one quadratic, metres.
 const PIECE: f64 = 1500.0;
+/// Pieces shorter than this are mapped by the straight line between their exact ends, metres.
+const LINEAR_PIECE: f64 = 100.0;
 /// Newton stops when the ray point is this close to the surface in height, metres.
 const REFINE_TOL: f64 = 1e-5;
 
@@ -92,6 +96,23 @@ impl Terrain {
     /// `[s_min, s_max]`, or `None`.
     pub fn intersect(&self, o: &Vector3<f64>, u: &Vector3<f64>, s_min: f64, s_max: f64) -> Option<TerrainHit> {
         let g0 = ecef_to_geodetic(&Vector::<Ecef>::from_raw(*o));
+        self.intersect_from(o, u, s_min, s_max, &g0, 0.0)
+    }
+
+    /// As [`Terrain::intersect`], with the geodetic position `near` of a point within `distance`
+    /// metres of `o` (the IMU for a scanner origin): the slab is computed from it and widened by
+    /// `distance`, which saves one exact conversion per pulse. The hit itself is unchanged: the
+    /// path nodes and the refinement use exact conversions of the ray's own points.
+    pub fn intersect_from(
+        &self,
+        o: &Vector3<f64>,
+        u: &Vector3<f64>,
+        s_min: f64,
+        s_max: f64,
+        near: &Geodetic,
+        distance: f64,
+    ) -> Option<TerrainHit> {
+        let g0 = *near;
         let (sl, cl) = g0.lat.sin_cos();
         let (so, co) = g0.lon.sin_cos();
         let up = Vector3::new(cl * co, cl * so, sl);
@@ -100,8 +121,8 @@ impl Terrain {
         let (du, de, dn) = (u.dot(&up), u.dot(&east), u.dot(&north));
         let (m, n) = radii(g0.lat);
         let k = 0.5 * (de * de / (n + g0.height) + dn * dn / (m + g0.height));
-        let h_top = self.h_max + SLAB_MARGIN;
-        let h_bot = self.h_min - SLAB_MARGIN;
+        let h_top = self.h_max + SLAB_MARGIN + distance;
+        let h_bot = self.h_min - SLAB_MARGIN - distance;
         // h(s) = h0 + du s + k s² (k ≥ 0): first s where it reaches `level`.
         let first_root = |level: f64| -> Option<f64> { first_positive_root(k, du, g0.height - level) };
         let s_a = if g0.height <= h_top { 0.0 } else { first_root(h_top)? };
@@ -137,8 +158,15 @@ impl Terrain {
                 Some(n) => n,
                 None => self.grid_point(o, u, sa),
             };
-            let nh = self.grid_point(o, u, 0.5 * (sa + sb));
             let n1 = self.grid_point(o, u, sb);
+            // Over a piece shorter than LINEAR_PIECE the straight line between its exact ends
+            // departs from the exact path by at most L²/(8R) < 0.2 mm (the refinement removes it
+            // from the hit); longer pieces take the exact middle node and the quadratic.
+            let nh = if len < LINEAR_PIECE {
+                [0.5 * (n0[0] + n1[0]), 0.5 * (n0[1] + n1[1]), 0.5 * (n0[2] + n1[2])]
+            } else {
+                self.grid_point(o, u, 0.5 * (sa + sb))
+            };
             prev = Some(n1);
             let path = QuadPath::new(n0, nh, n1);
             if let Some((t, slope_t)) = self.first_crossing(&path) {
