@@ -43,7 +43,8 @@
 //! 3. Otherwise `k` is **excluded**, and the reason is found: a (near-)singular normal matrix names
 //!    the selected parameters in the null direction; otherwise the selected parameter with the
 //!    largest correlation with `k` is its partner. If the largest correlation is below 0.9 the
-//!    parameter is only weakly determined. The explanation says what to fly or measure to separate
+//!    parameter is only weakly determined, or not determined at all when its standard deviation
+//!    would exceed 100 times its typical size. The explanation says what to fly or measure to separate
 //!    them (a second altitude when one effect grows with range and the other does not; sloped
 //!    surfaces or a wider field of view when both are vertical offsets near nadir; opposite and
 //!    crossing strips when both are shifts or rotations about the same axis).
@@ -133,6 +134,7 @@ pub struct ControlPoint {
 /// ```toml
 /// sigma_plane = 0.05            # m, point-to-plane observation
 /// sigma_control = 0.03          # m, per control-point coordinate
+/// control_radius = 5.0          # m: the pulse nearest a control point, within this distance
 /// observations_per_patch = 200  # per patch and strip
 /// max_sigma_ratio = 0.3         # recommend while σ ≤ 0.3 × typical
 /// [origin]
@@ -177,6 +179,9 @@ pub struct CalibrationDesign {
     /// Standard deviation of a control-point coordinate, metres.
     #[serde(default = "default_sigma_control")]
     pub sigma_control: f64,
+    /// A pulse within this horizontal distance of a control point (metres, each way) identifies it.
+    #[serde(default = "default_control_radius")]
+    pub control_radius: f64,
     /// Point-to-plane observations per patch and strip.
     #[serde(default = "default_observations")]
     pub observations_per_patch: usize,
@@ -190,6 +195,9 @@ fn default_sigma_plane() -> f64 {
 }
 fn default_sigma_control() -> f64 {
     0.03
+}
+fn default_control_radius() -> f64 {
+    5.0
 }
 fn default_observations() -> usize {
     200
@@ -274,6 +282,7 @@ impl CalibrationDesign {
             control_points: Vec::new(),
             sigma_plane: default_sigma_plane(),
             sigma_control: default_sigma_control(),
+            control_radius: default_control_radius(),
             observations_per_patch: default_observations(),
             max_sigma_ratio: default_ratio(),
         }
@@ -310,6 +319,7 @@ impl CalibrationDesign {
         for (name, v) in [
             ("sigma_plane", d.sigma_plane),
             ("sigma_control", d.sigma_control),
+            ("control_radius", d.control_radius),
             ("max_sigma_ratio", d.max_sigma_ratio),
         ] {
             if !(v.is_finite() && v > 0.0) {
@@ -372,7 +382,7 @@ impl CalibrationDesign {
                 centre: origin.v + to_ecef * Vector3::new(c.east, c.north, c.height),
                 normal: to_ecef * Vector3::z(),
                 axes: [to_ecef * Vector3::x(), to_ecef * Vector3::y()],
-                half: 1.0,
+                half: self.control_radius,
                 control: true,
             });
         }
@@ -401,6 +411,8 @@ impl CalibrationDesign {
                     })?;
                 let a: Vector<Ecef> = geo.point_at_pose(&pose, 0.0, alpha);
                 let u = geo.point_at_pose(&pose, 1.0, alpha) - a;
+                // Patches: the nearest one hit. Control points: each on its own, so that a target
+                // lying on a patch is seen too.
                 let mut best: Option<(usize, f64, f64)> = None;
                 for (k, s) in surfaces.iter().enumerate() {
                     let denom = s.normal.dot(&u.v);
@@ -408,13 +420,17 @@ impl CalibrationDesign {
                         continue;
                     }
                     let rho = s.normal.dot(&(s.centre - a.v)) / denom;
-                    if rho <= 0.0 || best.is_some_and(|b| rho >= b.1) {
+                    if rho <= 0.0 || (!s.control && best.is_some_and(|b| rho >= b.1)) {
                         continue;
                     }
                     let x = a.v + u.v * rho - s.centre;
                     let (x0, x1) = (x.dot(&s.axes[0]), x.dot(&s.axes[1]));
                     if x0.abs() <= s.half && x1.abs() <= s.half {
-                        best = Some((k, rho, x0.hypot(x1)));
+                        if s.control {
+                            hits[k].push((t, alpha, rho, x0.hypot(x1)));
+                        } else {
+                            best = Some((k, rho, x0.hypot(x1)));
+                        }
                     }
                 }
                 if let Some((k, rho, dist)) = best {
@@ -788,7 +804,7 @@ pub fn analyse_design(
                     advice(c.representative, pa.representative)
                 )
             }
-            _ if !ratio_k.is_finite() || ratio_k > 1e6 => format!(
+            _ if !ratio_k.is_finite() || ratio_k > 100.0 => format!(
                 "not determined by this design (its typical error moves the observations by {sensitivity_mm:.1} mm RMS): \
                  add sloped surfaces seen from strips in several directions, or control points"
             ),
@@ -1035,5 +1051,111 @@ impl CorrelationReport {
         let s = Solved::new(&self.scaled, &idx);
         s.condition()?;
         s.correlation(idx.len() - 2, idx.len() - 1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const EXAMPLE: &str = r#"
+sigma_plane = 0.05
+sigma_control = 0.03
+observations_per_patch = 50
+max_sigma_ratio = 0.3
+[origin]
+lat = 37.5
+lon = 127.0
+ground_height = 0.0
+[[strips]]
+flying_height = 500.0
+heading = 0.0
+fov = 40.0
+pulse_rate = 500.0
+scan_rate = 10.0
+length = 200.0
+[[strips]]
+flying_height = 500.0
+heading = 180.0
+fov = 40.0
+pulse_rate = 500.0
+scan_rate = 10.0
+length = 200.0
+cross_offset = 0.0
+[[patches]]
+east = 60.0
+north = 0.0
+height = 8.0
+size = 40.0
+slope = 30.0
+aspect = 90.0
+[[patches]]
+east = 0.0
+north = 0.0
+size = 100.0
+[[control_points]]
+east = -50.0
+north = 20.0
+height = 0.0
+"#;
+
+    #[test]
+    fn the_documented_design_parses_and_runs() {
+        let d = CalibrationDesign::from_toml_str(EXAMPLE).unwrap();
+        assert_eq!((d.strips.len(), d.patches.len(), d.control_points.len()), (2, 2, 1));
+        let n = d.normal_matrix(&SystemModel::default()).unwrap();
+        // Both patches and the control point are seen from both strips.
+        assert_eq!(n.surfaces_seen, vec![2, 2, 2]);
+        // Two patches × two strips × ≤ 50, plus 3 per control point and strip.
+        assert!(
+            n.observations > 100 && n.observations <= 2 * 2 * 50 + 2 * 3,
+            "{}",
+            n.observations
+        );
+        // The normal matrix is symmetric and its diagonal is the weighted sum of squares.
+        assert!((n.normal - n.normal.transpose()).norm() <= 1e-9 * n.normal.norm());
+    }
+
+    #[test]
+    fn design_errors_name_the_problem() {
+        for (text, needle) in [
+            ("[[strips]]\nflying_hieght = 1.0\n", "flying_hieght"),
+            (
+                "sigma_plane = -1.0\n[[strips]]\n[[patches]]\neast = 0.0\nnorth = 0.0\nsize = 1.0\n",
+                "sigma_plane",
+            ),
+            ("[[patches]]\neast = 0.0\nnorth = 0.0\nsize = 1.0\n", "strips"),
+            ("[[strips]]\n", "patches"),
+        ] {
+            let e = CalibrationDesign::from_toml_str(text).unwrap_err().to_string();
+            assert!(e.contains(needle), "{text:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn merges_follow_the_mounting() {
+        let typical = alscal_model::params::ErrorParams::typical().0;
+        // Aligned scanner: three merges of lever arms plus two of the scanner angles.
+        assert_eq!(candidates(&SystemModel::default(), &typical).len(), N_PARAMS - 5);
+        // Scanner turned 90° about z: its x axis is the body's y axis, so neither angle merge holds.
+        let turned = SystemModel {
+            mounting: alscal_model::rotation::RollPitchYaw::from_degrees(0.0, 0.0, 90.0),
+            ..Default::default()
+        };
+        let c = candidates(&turned, &typical);
+        assert_eq!(c.len(), N_PARAMS - 3);
+        assert!(c.iter().any(|x| x.name == "scan_angle_offset"));
+        // Mounted backwards (yaw 180°): both axes reversed, the merges hold with the other sign.
+        let back = SystemModel {
+            mounting: alscal_model::rotation::RollPitchYaw::from_degrees(0.0, 0.0, 180.0),
+            ..Default::default()
+        };
+        let c = candidates(&back, &typical);
+        assert!(
+            c.iter().any(|x| x.name == "boresight.roll+scan_angle_offset"),
+            "{:?}",
+            c.iter().map(|x| &x.name).collect::<Vec<_>>()
+        );
+        assert!(c.iter().any(|x| x.name == "boresight.pitch-scan_plane_tilt"));
     }
 }

@@ -62,6 +62,7 @@ fn design(fov: f64, roofs: bool) -> CalibrationDesign {
         control_points: vec![],
         sigma_plane: 0.05,
         sigma_control: 0.03,
+        control_radius: 5.0,
         observations_per_patch: 300,
         max_sigma_ratio: 0.3,
     }
@@ -164,4 +165,44 @@ fn identical_parameters_are_merged_and_never_both_offered() {
         assert!(!r.recommended.iter().any(|x| x.name == e.name));
     }
     assert_eq!(r.recommended.len() + r.excluded.len(), r.candidates.len());
+}
+
+#[test]
+fn control_points_make_horizontal_offsets_estimable_with_a_second_altitude() {
+    use alscal_sensitivity::correlation::ControlPoint;
+    let flat = design(10.0, false);
+    let r = run(&flat);
+    // Flat ground sees no horizontal shift: the north GNSS bias is not determined at all.
+    let ex = r
+        .excluded
+        .iter()
+        .find(|e| e.name == "gnss_bias_ned.n")
+        .expect("excluded over flat ground");
+    assert!(ex.reason.starts_with("not determined"), "{}", ex.reason);
+    // Control points see it, but from one altitude a north shift is also what a rotation about
+    // east does (H θ): the exclusion now names that partner and asks for a second altitude.
+    let mut targets = flat.clone();
+    targets.control_points = (0..6)
+        .map(|i| ControlPoint {
+            east: -60.0 + 24.0 * i as f64,
+            north: -150.0 + 60.0 * i as f64,
+            height: 0.0,
+        })
+        .collect();
+    let r = run(&targets);
+    let ex = r
+        .excluded
+        .iter()
+        .find(|e| e.name == "gnss_bias_ned.n")
+        .expect("still excluded");
+    assert_eq!(ex.partner.as_deref(), Some("ins_attitude.e"), "{ex:?}");
+    assert!(ex.reason.contains("fly a second altitude"), "{}", ex.reason);
+    // With a second altitude it is recommended.
+    let mut two = targets.clone();
+    two.strips.push(NominalStrip {
+        flying_height: 2000.0,
+        ..two.strips[0]
+    });
+    let r = run(&two);
+    assert!(r.is_recommended("gnss_bias_ned.n"), "{:?}", r.excluded);
 }
