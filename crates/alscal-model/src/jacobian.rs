@@ -45,6 +45,28 @@
 //! (metres per metre, metres per ppm, metres per degree, metres per second);
 //! [`PointJacobian::column_si`] per SI unit (per radian, per unit ratio).
 //!
+//! # Example
+//!
+//! ```
+//! use alscal_model::jacobian::JacobianEvaluator;
+//! use alscal_model::prelude::*;
+//!
+//! // Level flight due north at 1000 m; the nadir pulse.
+//! let trajectory = Trajectory::new(vec![
+//!     TrajectorySample { time: 0.0, lat: 0.6, height: 1000.0, ..Default::default() },
+//!     TrajectorySample { time: 1.0, lat: 0.6 + 1e-5, height: 1000.0, ..Default::default() },
+//! ])?;
+//! let nadir = Measurement { time: 0.5, range: 1000.0, scan_angle: 0.0 };
+//! let jac = JacobianEvaluator::new(&SystemModel::default()).evaluate(&trajectory, &nadir)?;
+//! // A boresight roll of 1° moves the nadir point 1000 m × 1° = 17.45 m sideways (to port: west).
+//! let up = alscal_model::geodesy::ecef_to_geodetic(&jac.point);
+//! let d = alscal_model::geodesy::ecef_displacement_to_enu(&jac.column(Param::BoresightRoll), &up);
+//! assert!((d.v.x + 1000.0 * 1f64.to_radians()).abs() < 1e-6);
+//! // Per radian it is 1000 m.
+//! assert!((jac.column_si(Param::BoresightRoll).norm() - 1000.0).abs() < 1e-6);
+//! # Ok::<(), alscal_model::ModelError>(())
+//! ```
+//!
 //! # Adding a parameter
 //!
 //! [`JacobianEvaluator::at_pose`] fills the columns with one exhaustive `match` over [`Param`]
