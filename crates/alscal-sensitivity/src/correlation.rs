@@ -601,6 +601,8 @@ pub struct Recommended {
 /// The result of a correlation analysis (serialised as `correlation.json`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CorrelationReport {
+    /// What design this is (set by the caller; empty by default).
+    pub design: String,
     /// Scalar observations in the design.
     pub observations: usize,
     /// For each patch then control point, the number of strips that see it.
@@ -843,6 +845,7 @@ pub fn analyse_design(
         }
     }
     CorrelationReport {
+        design: String::new(),
         observations: normals.observations,
         surfaces_seen: normals.surfaces_seen.clone(),
         candidates: cands,

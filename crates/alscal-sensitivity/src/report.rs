@@ -436,7 +436,8 @@ pub fn html(
     if let Some(c) = correlation {
         let _ = write!(
             h,
-            "<h2>Calibration design: correlation and recommendation</h2><p class=\"note\">{} observations; condition number of the unit-diagonal normal matrix: {}. Parameters in units of their typical size; recommended while σ ≤ {} × typical.</p>",
+            "<h2>Calibration design: correlation and recommendation</h2><p class=\"note\">{} {} observations; condition number of the unit-diagonal normal matrix: {}. Parameters in units of their typical size; recommended while σ ≤ {} × typical.</p>",
+            svg::escape(&c.design),
             c.observations,
             c.condition_number.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "∞ (singular)".into()),
             c.max_sigma_ratio

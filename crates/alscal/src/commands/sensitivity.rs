@@ -293,10 +293,22 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         p.finish()?;
     }
 
+    let description = match &a.design {
+        Some(p) => format!("The calibration design of {}.", p.display()),
+        None => format!(
+            "The standard calibration design (docs/sensitivity.md) at {:.0} m and ±{:.1}°, {:.0} m/s: 4 strips \
+             (north and south over one line, north half a swath east, east across), 1 north at twice the height, \
+             flat tiles and 30° roof faces.",
+            standard_strip.flying_height,
+            standard_strip.fov / 2.0,
+            standard_strip.speed
+        ),
+    };
     let calibration = calibration.unwrap_or_else(|| CalibrationDesign::standard(&standard_strip));
     let normals = calibration.normal_matrix(&system)?;
-    let correlation: CorrelationReport =
+    let mut correlation: CorrelationReport =
         analyse_design(&system, &budget.typical.0, &normals, calibration.max_sigma_ratio);
+    correlation.design = description;
 
     let out = |name: &str| a.output.join(name);
     report::write_atomic(
