@@ -915,6 +915,16 @@ impl Solved {
                 c[(a, b)] = scaled[(index[a], index[b])] * inv_sqrt_diag[a] * inv_sqrt_diag[b];
             }
         }
+        if n == 0 {
+            return Self {
+                c,
+                index: Vec::new(),
+                inv_sqrt_diag,
+                eigenvalues: Vec::new(),
+                eigenvectors: DMatrix::zeros(0, 0),
+                pinv: DMatrix::zeros(0, 0),
+            };
+        }
         let eig = c.clone().symmetric_eigen();
         let eigenvalues: Vec<f64> = eig.eigenvalues.iter().cloned().collect();
         let max = eigenvalues.iter().cloned().fold(0.0, f64::max);
@@ -936,6 +946,9 @@ impl Solved {
     }
 
     fn condition(&self) -> Option<f64> {
+        if self.eigenvalues.is_empty() {
+            return None;
+        }
         let max = self.eigenvalues.iter().cloned().fold(0.0, f64::max);
         let min = self.eigenvalues.iter().cloned().fold(f64::INFINITY, f64::min);
         if min > 0.0 && self.inv_sqrt_diag.iter().all(|d| *d > 0.0) {
@@ -1160,5 +1173,28 @@ height = 0.0
             c.iter().map(|x| &x.name).collect::<Vec<_>>()
         );
         assert!(c.iter().any(|x| x.name == "boresight.pitch-scan_plane_tilt"));
+    }
+}
+
+#[cfg(test)]
+mod empty_design_tests {
+    use super::*;
+
+    #[test]
+    fn a_design_that_sees_nothing_recommends_nothing_and_says_why() {
+        let mut d = CalibrationDesign::from_toml_str(
+            "[[strips]]\nflying_height = 500.0\nfov = 20.0\npulse_rate = 200.0\nscan_rate = 10.0\nlength = 50.0\n\
+             [[patches]]\neast = 5000.0\nnorth = 0.0\nsize = 10.0\n",
+        )
+        .unwrap();
+        d.observations_per_patch = 10;
+        let n = d.normal_matrix(&SystemModel::default()).unwrap();
+        assert_eq!(n.observations, 0);
+        let typical = alscal_model::params::ErrorParams::typical().0;
+        let r = analyse_design(&SystemModel::default(), &typical, &n, 0.3);
+        assert!(r.recommended.is_empty());
+        assert_eq!(r.excluded.len(), r.candidates.len());
+        assert!(r.excluded.iter().all(|e| e.reason.contains("do not see it")));
+        assert!(r.condition_number.is_none());
     }
 }
