@@ -2,7 +2,8 @@
 //! statistics) in points per second of wall time on all cores, and in points per CPU-second
 //! (from /proc/self/stat on Linux), which stays meaningful on a machine shared with other work.
 //!
-//! `cargo run --release -p alscal-sensitivity --example throughput`
+//! `cargo run --release -p alscal-sensitivity --example throughput [POINTS]` (default 1 million;
+//! the figure is for 10 million).
 use alscal_model::prelude::*;
 use alscal_sensitivity::analysis::SensitivityAnalysis;
 use alscal_sensitivity::budget::ErrorBudget;
@@ -19,9 +20,12 @@ fn cpu_seconds() -> Option<f64> {
 }
 
 fn main() {
+    let wanted: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1_000_000);
+    let base = NominalStrip::default();
+    // A strip long enough for the number of points asked for.
     let strip = NominalStrip {
-        length: 600.0,
-        ..Default::default()
+        length: (wanted as f64 / base.pulse_rate * base.speed).max(60.0) + 1.0,
+        ..base
     };
     let system = SystemModel {
         lever_arm_scanner: Vector::new(0.2, -0.1, 0.4),
@@ -29,13 +33,13 @@ fn main() {
     };
     let trajectory = strip.trajectory().unwrap();
     let measurements = strip.measurements(&system, &trajectory).unwrap();
-    let n = measurements.len().min(1_000_000);
+    let n = measurements.len().min(wanted);
     let measurements = &measurements[..n];
     let budget = ErrorBudget::seed();
     for round in 0..3 {
         let (c0, t0) = (cpu_seconds(), Instant::now());
         let mut a = SensitivityAnalysis::new(&system, &budget, &trajectory);
-        for ms in measurements.chunks(1 << 16) {
+        for ms in measurements.chunks(1 << 17) {
             a.add_chunk(ms, None, None).unwrap();
         }
         let r = a.finish().unwrap();
