@@ -20,7 +20,10 @@ fn cpu_seconds() -> Option<f64> {
 }
 
 fn main() {
-    let wanted: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1_000_000);
+    let wanted: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(1_000_000);
     let base = NominalStrip::default();
     // A strip long enough for the number of points asked for.
     let strip = NominalStrip {

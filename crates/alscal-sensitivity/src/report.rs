@@ -333,6 +333,27 @@ pub fn html(
         900.0,
     ));
 
+    if !report.strips.is_empty() {
+        h.push_str("<h2>Per strip</h2><table><tr><th>strip</th><th>points</th><th style=\"text-align:left\">largest three (3D RMS, mm)</th></tr>");
+        for s in &report.strips {
+            let top: Vec<String> = s
+                .ranking
+                .iter()
+                .take(3)
+                .filter_map(|n| s.parameters.iter().find(|p| p.name == *n))
+                .map(|p| format!("{} {}", svg::escape(&p.name), mm(p.exact.rms_3d)))
+                .collect();
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td></tr>",
+                s.strip,
+                s.points,
+                top.join(" · ")
+            );
+        }
+        h.push_str("</table>");
+    }
+
     // Displacement against scan angle, per parameter.
     h.push_str("<h2>Displacement against scan angle</h2><p class=\"note\">Mean horizontal and mean signed vertical exact displacement per 1° scan-angle bin, metres.</p><div class=\"grid\">");
     for name in &report.ranking {

@@ -389,9 +389,16 @@ impl SurveyGeometry {
         let fov = (2.0 * self.max_angle.to_degrees()).clamp(2.0, 120.0);
         let s = trajectory.samples();
         let (a, b) = (s[0], s[s.len() - 1]);
-        let p = Geodetic::new(a.lat, a.lon, a.height).to_ecef();
-        let q = Geodetic::new(b.lat, b.lon, b.height).to_ecef();
-        let dist = (p - q).norm().max(1.0);
+        // Mean ground speed: the path length over the time (strips flown back and forth included).
+        let dist = s
+            .windows(2)
+            .map(|w| {
+                let p = Geodetic::new(w[0].lat, w[0].lon, w[0].height).to_ecef();
+                let q = Geodetic::new(w[1].lat, w[1].lon, w[1].height).to_ecef();
+                (p - q).norm()
+            })
+            .sum::<f64>()
+            .max(1.0);
         let speed = (dist / (b.time - a.time)).clamp(5.0, 300.0);
         let (lat, lon) = report
             .map
