@@ -622,6 +622,39 @@ mod tests {
     use super::*;
 
     #[test]
+    fn csv_rows_rank_and_markdown_of_a_small_strip() {
+        let strip = NominalStrip {
+            pulse_rate: 400.0,
+            scan_rate: 10.0,
+            length: 30.0,
+            ..Default::default()
+        };
+        let system = alscal_model::system::SystemModel::default();
+        let budget = ErrorBudget::seed();
+        let t = strip.trajectory().unwrap();
+        let ms = strip.measurements(&system, &t).unwrap();
+        let strips: Vec<u32> = (0..ms.len()).map(|i| (i * 2 / ms.len()) as u32 + 7).collect();
+        let r = crate::analysis::analyse(&system, &budget, &t, &ms, Some(&strips)).unwrap();
+        let csv = sensitivity_csv(&r);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], CSV_HEADER);
+        assert_eq!(lines.len(), 1 + 21 * 3);
+        assert!(lines[1].starts_with("all,range_bias,m,0.02,"));
+        assert!(lines.iter().any(|l| l.starts_with("strip 8,")));
+        // Ranks 1..=21 once each in every scope.
+        let mut ranks: Vec<usize> = lines[1..22]
+            .iter()
+            .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+            .collect();
+        ranks.sort();
+        assert_eq!(ranks, (1..=21).collect::<Vec<_>>());
+        // The overall figures are the merge of the strips': the counts add up.
+        assert_eq!(r.strips.iter().map(|s| s.points).sum::<u64>(), r.points);
+        let md = markdown(&r, None);
+        assert!(md.lines().count() == 2 + 21 && !md.contains("-0.0 "));
+    }
+
+    #[test]
     fn atomic_write_replaces_the_file_and_leaves_no_temporary() {
         let dir = std::env::temp_dir().join(format!("alscal-sens-atomic-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
