@@ -1,7 +1,7 @@
 //! Criterion benchmark of the sensitivity kernel: for every one of the 21 parameter components,
 //! the exact displacement (perturbed equation) and the first-order one (analytic Jacobian), in
 //! east/north/up, accumulated into the survey statistics, over 1 million pulses of a nominal strip
-//! (1000 m, ±30°), on all cores. The target is 2 million points per second on 2 cores;
+//! (1000 m, ±30°), on all cores; and the analytic Jacobian alone. The target is 2 million points per second on 2 cores;
 //! criterion prints the throughput in elements (points) per second.
 use alscal_model::prelude::*;
 use alscal_sensitivity::analysis::SensitivityAnalysis;
@@ -34,6 +34,25 @@ fn bench(c: &mut Criterion) {
                 a.add_chunk(ms, Some(ss), None).unwrap();
             }
             a.finish().unwrap()
+        })
+    });
+    // The analytic Jacobian alone (3 × 21 per pulse), as calibration's Gauss-Newton uses it.
+    let kernel = alscal_sensitivity::kernel::DisplacementKernel::new(&system, &budget, &trajectory);
+    g.bench_function("jacobian_21_columns_1M_points", |b| {
+        b.iter(|| {
+            use rayon::prelude::*;
+            measurements
+                .par_chunks(4096)
+                .map(|ms| {
+                    let mut hint = 0;
+                    let mut acc = 0.0;
+                    for m in ms {
+                        let j = kernel.jacobian(m, &mut hint).unwrap();
+                        acc += j.columns[(2, 0)];
+                    }
+                    acc
+                })
+                .sum::<f64>()
         })
     });
     g.finish();
