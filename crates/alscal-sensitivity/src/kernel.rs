@@ -160,9 +160,14 @@ pub fn enu_rotation_at(p: &Vector<Ecef>) -> Matrix3<f64> {
 fn small_sin_cos(x: f64) -> (f64, f64) {
     if x.abs() < 1e-3 {
         let x2 = x * x;
+        // Multiplications by the reciprocals (their rounding is far below the terms' size).
+        const S3: f64 = 1.0 / 6.0;
+        const S5: f64 = 1.0 / 20.0;
+        const C4: f64 = 1.0 / 12.0;
+        const C6: f64 = 1.0 / 30.0;
         (
-            x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)),
-            1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0)),
+            x * (1.0 - x2 * S3 * (1.0 - x2 * S5)),
+            1.0 - x2 * 0.5 * (1.0 - x2 * C4 * (1.0 - x2 * C6)),
         )
     } else {
         x.sin_cos()
