@@ -256,3 +256,38 @@ fn bad_input_is_a_one_line_error_naming_the_file_with_no_output_left() {
     let out = c.survey("meas.csv", "budget.toml", &["--flying-height", "900"]);
     assert!(!out.status.success());
 }
+
+#[test]
+fn the_issue_example_runs_as_written_with_a_default_output_directory() {
+    // `alscal sensitivity --flying-height 1000 --speed 60 --fov 60`, thinned for the test.
+    let dir = tempfile::tempdir().unwrap();
+    let out = alscal()
+        .current_dir(dir.path())
+        .args(["sensitivity", "--flying-height", "1000", "--speed", "60", "--fov", "60"])
+        .args([
+            "--pulse-rate",
+            "1000",
+            "--scan-rate",
+            "10",
+            "--length",
+            "60",
+            "--sweep-heights",
+            "1000",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("alscal-sensitivity/sensitivity.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        json["ranking"][0].as_str().unwrap().split('.').next(),
+        Some("boresight")
+    );
+    // The summary on stderr names the largest effect and the recommendation.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("boresight.roll") && err.contains("recommended for calibration"),
+        "{err}"
+    );
+}

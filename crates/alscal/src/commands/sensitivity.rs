@@ -47,8 +47,9 @@ pub struct SensitivityArgs {
     /// system file's [errors] (m, ppm, deg, s). Default: the seed's Table 4 (docs/sensitivity.md).
     #[arg(long, value_name = "FILE")]
     pub budget: Option<PathBuf>,
-    /// Output directory (created if missing).
-    #[arg(long, value_name = "DIR")]
+    /// Output directory (created if missing) for sensitivity.json, sensitivity.csv,
+    /// correlation.json and report.html.
+    #[arg(long, value_name = "DIR", default_value = "alscal-sensitivity")]
     pub output: PathBuf,
     /// Also write one row per point and parameter component: time,parameter,de,dn,du (s, metres,
     /// exact displacement at the typical value, east/north/up at the point).
