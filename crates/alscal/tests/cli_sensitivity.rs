@@ -243,7 +243,7 @@ fn bad_input_is_a_one_line_error_naming_the_file_with_no_output_left() {
         "{err}"
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(!c.path("out/sensitivity.json").exists(), "no output on failure");
+    assert!(!c.path("out").exists(), "no output directory left on failure");
     assert!(!c.path("per_point.csv").exists(), "no half-written per-point file");
     let leftovers: Vec<_> = std::fs::read_dir(c.dir.path())
         .unwrap()

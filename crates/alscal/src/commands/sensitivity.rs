@@ -107,6 +107,33 @@ pub struct SensitivityArgs {
     pub quiet: bool,
 }
 
+/// An output directory that is removed on drop if this run created it and left it empty.
+struct CreatedDir {
+    path: Option<PathBuf>,
+}
+
+impl CreatedDir {
+    fn create(path: &Path) -> Result<Self> {
+        let existed = path.is_dir();
+        std::fs::create_dir_all(path).with_context(|| format!("{}: cannot create the directory", path.display()))?;
+        Ok(Self {
+            path: (!existed).then(|| path.to_owned()),
+        })
+    }
+    fn keep(mut self) {
+        self.path = None;
+    }
+}
+
+impl Drop for CreatedDir {
+    fn drop(&mut self) {
+        if let Some(p) = &self.path {
+            // Fails, harmlessly, unless the directory is empty.
+            let _ = std::fs::remove_dir(p);
+        }
+    }
+}
+
 /// The per-point CSV, written as the chunks are analysed.
 struct PerPoint {
     file: AtomicFile,
@@ -188,8 +215,8 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         Some(p) => Some(CalibrationDesign::from_path(p)?),
         None => None,
     };
-    std::fs::create_dir_all(&a.output)
-        .with_context(|| format!("{}: cannot create the directory", a.output.display()))?;
+    // A directory created here is removed again if the run fails before writing into it.
+    let created = CreatedDir::create(&a.output)?;
     let mut per_point = match &a.per_point {
         Some(p) => Some(PerPoint::create(p)?),
         None => None,
@@ -325,6 +352,7 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         &out("report.html"),
         report::html(&report, &budget, Some(&correlation), design_info.as_ref(), &title).as_bytes(),
     )?;
+    created.keep();
     if let Some(md) = &a.markdown {
         report::write_atomic(md, report::markdown(&report, design_info.as_ref()).as_bytes())?;
     }
