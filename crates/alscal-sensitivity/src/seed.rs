@@ -67,7 +67,10 @@ pub fn seed_analysis_markdown() -> Result<String, SensitivityError> {
     }
     let _ = writeln!(
         out,
-        "\nReading it as the seed does: the boresight angles dominate before calibration (0.3° at \
+        "\nThe seed notes (section 4, with Table 4) that the typical values cannot be compared \
+         directly, their units differ and equal units do not mean equal effects, so the main \
+         parameters must be chosen by their effect on the 3D coordinates: this ranking is that \
+         comparison. Reading it as the seed does: the boresight angles dominate before calibration (0.3° at \
          1000 m is 5 m and more), followed by the other angular errors (scan angle, scan plane, \
          INS attitude) and the GNSS bias; lever-arm, range and timing errors are centimetre-level. What a calibration can estimate \
          is the subject of the correlation analysis below.\n"
