@@ -11,15 +11,15 @@ use crate::report::{design_mode, markdown};
 use alscal_model::system::SystemModel;
 use std::fmt::Write as _;
 
-/// The nominal strip of the document: 1000 m, ±30°, 60 m/s, 1 km, 2 kHz and 20 lines/s (the
+/// The nominal strip of the document: 1000 m, ±30°, 60 m/s, 1 km, 1 kHz and 10 lines/s (the
 /// statistics do not depend on the point density; a thin strip keeps the test fast).
 pub fn seed_strip() -> NominalStrip {
     NominalStrip {
         flying_height: 1000.0,
         fov: 60.0,
         speed: 60.0,
-        pulse_rate: 2_000.0,
-        scan_rate: 20.0,
+        pulse_rate: 1_000.0,
+        scan_rate: 10.0,
         length: 1000.0,
         ..Default::default()
     }
