@@ -235,4 +235,7 @@ fn unwritable_output_path() {
 fn missing_input_file() {
     let c = Case::new();
     c.fails("nope.csv", "meas.csv", "system.toml", &["nope.csv", "No such file"]);
+    // The cause is said once, not once by the library and again by the binary.
+    let o = c.georef("nope.csv", "meas.csv", "system.toml", &c.path("o.csv"), &[]);
+    assert_eq!(String::from_utf8_lossy(&o.stderr).matches("No such file").count(), 1);
 }
