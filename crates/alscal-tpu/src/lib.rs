@@ -1,0 +1,39 @@
+//! # alscal-tpu: per-point total propagated uncertainty of airborne LiDAR points
+//!
+//! The seed (Yoo, Lee, Kim, Kang, *Error Analysis and Modeling of Airborne LIDAR System*) models
+//! the **systematic** errors of the multi-sensor equation (its eq. 2, MODEL.md section 4) and their
+//! first-order effect on a ground point (its Table 5, MODEL.md section 5). Every one of them has a
+//! **random** counterpart: sensor noise (GNSS position, INS attitude, range, scan angle, time) and
+//! the remaining uncertainty of the installation (boresight, lever arms) or of a calibration.
+//! This crate propagates those standard deviations through the analytic Jacobian of
+//! `alscal_model::jacobian` to a 3 × 3 covariance per point in east/north/up at the point
+//! ([`propagate`]), with a beam-footprint/incidence-angle term on surfaces whose normal is known
+//! or estimated from neighbouring points ([`normals`]), and checks the propagation against a Monte
+//! Carlo simulation of the full non-linear equation ([`montecarlo`]).
+//!
+//! - [`model`]: the random error model (uncertainty TOML, docs/uncertainty.md), per-epoch sigmas;
+//! - [`calibration`]: the calibration's parameter covariance (`calibration.json`);
+//! - [`propagate`]: `Σ = Σ_k σ_k² J_k J_kᵀ + J_p C J_pᵀ`, INS Euler-angle columns by the chain rule;
+//! - [`normals`]: PCA normals from the k nearest points (kiddo k-d tree);
+//! - [`montecarlo`]: sampled versus propagated covariance;
+//! - [`summary`]: per-strip statistics (streaming histograms) and the 95 % confidence factors;
+//! - [`report`]: a self-contained HTML report with an inline SVG map.
+//!
+//! Confidence levels: every `sigma_*` is 1-sigma; `horizontal_95 = 2.4477 √((σ_E²+σ_N²)/2)`
+//! (NSSDA circular, FGDC-STD-007.3-1998) and `vertical_95 = 1.96 σ_U`.
+#![warn(missing_docs)]
+
+pub mod calibration;
+pub mod error;
+pub mod model;
+pub mod montecarlo;
+pub mod normals;
+pub mod propagate;
+pub mod report;
+pub mod summary;
+
+pub use calibration::CalibrationCovariance;
+pub use error::TpuError;
+pub use model::{NormalSource, UncertaintyModel};
+pub use montecarlo::{monte_carlo, McComparison};
+pub use propagate::{PointTpu, Propagator, SurfaceNormal, HORIZONTAL_95, VERTICAL_95};
