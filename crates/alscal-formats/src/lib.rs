@@ -4,7 +4,9 @@
 //! - [`trajectory`]: trajectory CSV and the dispatch between CSV and SBET;
 //! - [`measurements`]: laser measurements as CSV or the `.alsm` binary format;
 //! - [`system`]: the system file (TOML), strict about unknown keys;
-//! - [`las`]: LAS 1.4 / LAZ output; [`crs`]: output coordinate systems;
+//! - [`las`]: LAS 1.4 / LAZ output (with extra bytes); [`las_read`]: LAS 1.0–1.4 / LAZ input, any
+//!   point format, streamed; [`crs`]: coordinate systems (output fast path, input from LAS VLRs);
+//! - [`gpstime`]: GPS seconds of the week and adjusted standard GPS time;
 //! - [`atomic`]: every output is written to a temporary file and renamed when complete.
 //!
 //! Every error names the file, and the record where there is one ([`FormatError`]).
@@ -14,7 +16,9 @@ pub mod atomic;
 pub mod crs;
 mod csvutil;
 pub mod error;
+pub mod gpstime;
 pub mod las;
+pub mod las_read;
 pub mod measurements;
 pub mod sbet;
 pub mod system;
