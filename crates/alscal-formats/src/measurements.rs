@@ -319,6 +319,7 @@ pub struct MeasurementWriter {
     out: BufWriter<std::fs::File>,
     binary: bool,
     columns: Columns,
+    extra: usize,
     count: u64,
     path: PathBuf,
 }
@@ -335,6 +336,13 @@ impl std::fmt::Debug for MeasurementWriter {
 impl MeasurementWriter {
     /// Starts a measurement file with the given optional columns.
     pub fn create(path: impl AsRef<Path>, columns: Columns) -> Result<Self> {
+        Self::create_with_extra(path, columns, &[])
+    }
+
+    /// Starts a measurement file with further `f64` columns after the standard ones (CSV only:
+    /// readers of measurements ignore them; the `.alsm` format has no room for them and drops
+    /// them). Write with [`MeasurementWriter::write_with_extra`].
+    pub fn create_with_extra(path: impl AsRef<Path>, columns: Columns, extra: &[&str]) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
         let mut file = AtomicFile::create(&path)?;
         let clone = file.file().try_clone().map_err(|e| FormatError::io(&path, e))?;
@@ -345,7 +353,7 @@ impl MeasurementWriter {
             out.write_all(&[0u8; ALSM_HEADER_LEN]).map_err(io)?;
         } else {
             let mut h = String::from("time,range,scan_angle");
-            for n in columns.names() {
+            for n in columns.names().into_iter().chain(extra.iter().copied()) {
                 h.push(',');
                 h.push_str(n);
             }
@@ -356,6 +364,7 @@ impl MeasurementWriter {
             out,
             binary,
             columns,
+            extra: extra.len(),
             count: 0,
             path,
         })
@@ -363,9 +372,22 @@ impl MeasurementWriter {
 
     /// Appends records.
     pub fn write(&mut self, records: &[MeasurementRecord]) -> Result<()> {
+        self.write_with_extra(records, &[])
+    }
+
+    /// Appends records with the values of the extra columns (`extra.len()` = records × extra
+    /// columns, row by row; ignored for `.alsm`).
+    pub fn write_with_extra(&mut self, records: &[MeasurementRecord], extra: &[f64]) -> Result<()> {
+        let k = self.extra;
+        if !self.binary && k > 0 && extra.len() != records.len() * k {
+            return Err(FormatError::invalid(
+                &self.path,
+                format!("{} extra values for {} records of {k} extra columns", extra.len(), records.len()),
+            ));
+        }
         let path = &self.path;
         let io = |e| FormatError::io(path, e);
-        for r in records {
+        for (i, r) in records.iter().enumerate() {
             if self.binary {
                 let mut b = [0u8; ALSM_RECORD_LEN];
                 b[0..8].copy_from_slice(&r.time.to_le_bytes());
@@ -385,6 +407,11 @@ impl MeasurementWriter {
                 }
                 if self.columns.strip {
                     write!(self.out, ",{}", r.strip).map_err(io)?;
+                }
+                if k > 0 {
+                    for v in &extra[i * k..(i + 1) * k] {
+                        write!(self.out, ",{v}").map_err(io)?;
+                    }
                 }
                 writeln!(self.out).map_err(io)?;
             }

@@ -31,6 +31,8 @@ enum Command {
     Demo(commands::demo::DemoArgs),
     /// Georeference laser measurements with a trajectory and a system file (seed eq. 2).
     Georef(commands::georef::GeorefArgs),
+    /// Recover range and scan angle from LAS/LAZ points, a trajectory and a system file (the inverse of georef).
+    Measurements(commands::measurements::MeasurementsArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +40,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Demo(a) => commands::demo::run(a),
         Command::Georef(a) => commands::georef::run(a),
+        Command::Measurements(a) => commands::measurements::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

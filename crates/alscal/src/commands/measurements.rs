@@ -1,0 +1,196 @@
+//! `alscal measurements`: LAS/LAZ points + trajectory + system file → the laser measurements
+//! (range, scan angle) that produced them, by the exact inversion of the model
+//! (`alscal_model::inverse`), with each point's out-of-plane residual (a mounting diagnostic).
+
+use alscal_formats::gpstime::{convert, TimeScale};
+use alscal_formats::las_read::{LasReader, LasRecord};
+use alscal_formats::measurements::{is_binary, Columns, MeasurementRecord, MeasurementWriter};
+use alscal_formats::system::read_system;
+use alscal_formats::trajectory::read_trajectory;
+use alscal_model::inverse::recover;
+use alscal_model::prelude::*;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// Points per chunk (bounded memory: about 20 MB of records in flight).
+const CHUNK: usize = 1 << 18;
+/// Points per parallel task (one trajectory search, then sequential hints).
+const TASK: usize = 1 << 13;
+
+/// Recover laser measurements (range, scan angle) from LAS/LAZ points with GPS time, a
+/// trajectory and a system file: the exact inverse of the georeferencing equation (MODEL.md
+/// section 4), with the residual out of the scan plane.
+#[derive(Args, Debug)]
+pub struct MeasurementsArgs {
+    /// LAS or LAZ points (any version 1.0–1.4, point format with GPS time: 1, 3–10), with a CRS
+    /// in a WKT or GeoTIFF-key VLR (heights taken as ellipsoidal).
+    #[arg(long, value_name = "FILE")]
+    pub las: PathBuf,
+    /// Trajectory: SBET (binary, radians) or CSV with header time,lat,lon,height,roll,pitch,heading
+    /// (GPS seconds, degrees, ellipsoidal metres).
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: PathBuf,
+    /// System file (TOML): trajectory reference, lever arms (m), mounting (deg), [errors].
+    #[arg(long, value_name = "FILE")]
+    pub system: PathBuf,
+    /// Output measurements: .csv (time,range,scan_angle,intensity,return_number,strip,out_of_plane;
+    /// s, m, deg, -, -, point source id, m) or .alsm (binary, docs/formats.md; no out-of-plane column).
+    #[arg(long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// GPS week of the survey, needed when the LAS times and the trajectory times are on
+    /// different scales (adjusted standard GPS time vs seconds of the week). Output times are on
+    /// the trajectory's scale.
+    #[arg(long, value_name = "N")]
+    pub gps_week: Option<u32>,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Statistics of a run.
+#[derive(Debug, Default, Clone, Copy)]
+struct Stats {
+    points: u64,
+    range: [f64; 2],
+    angle: [f64; 2],
+    oop_sq: f64,
+    oop_max: f64,
+}
+
+/// Runs the command.
+pub fn run(a: MeasurementsArgs) -> Result<()> {
+    let ext = a
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    if ext != "csv" && ext != "alsm" {
+        bail!("{}: output must end in .csv or .alsm", a.output.display());
+    }
+    let system = read_system(&a.system)?;
+    let trajectory = read_trajectory(&a.trajectory)?;
+    let mut reader = LasReader::open(&a.las)?;
+    let info = reader.info().clone();
+    if !info.has_gps_time {
+        bail!(
+            "{}: point format {} has no GPS time: measurements cannot be matched to the trajectory",
+            a.las.display(),
+            info.point_format
+        );
+    }
+    let crs = reader.crs()?;
+    let (t0, t1) = trajectory.span();
+    let traj_scale = TimeScale::guess_from_times(t0, t1);
+    let las_scale = info.time_scale;
+    if las_scale != traj_scale && a.gps_week.is_none() {
+        bail!(
+            "{}: times are in {} but the trajectory {} is in {}: give the GPS week with --gps-week N",
+            a.las.display(),
+            las_scale.describe(),
+            a.trajectory.display(),
+            traj_scale.describe()
+        );
+    }
+    let week = a.gps_week;
+    let geo = Georeferencer::new(&system);
+    let binary = is_binary(&a.output);
+    let mut writer = if binary {
+        MeasurementWriter::create(&a.output, Columns::ALL)?
+    } else {
+        MeasurementWriter::create_with_extra(&a.output, Columns::ALL, &["out_of_plane"])?
+    };
+    let pb = crate::progress::bar(Some(info.points), "measurements", a.quiet);
+    let mut points: Vec<LasRecord> = Vec::with_capacity(CHUNK);
+    let mut out: Vec<MeasurementRecord> = vec![MeasurementRecord::default(); CHUNK];
+    let mut oop: Vec<f64> = vec![0.0; CHUNK];
+    let mut stats = Stats {
+        range: [f64::INFINITY, f64::NEG_INFINITY],
+        angle: [f64::INFINITY, f64::NEG_INFINITY],
+        ..Default::default()
+    };
+    let las_path = a.las.clone();
+    loop {
+        let base = reader.records_read();
+        let n = reader.next_chunk(&mut points, CHUNK)?;
+        if n == 0 {
+            break;
+        }
+        let failure = out[..n]
+            .par_chunks_mut(TASK)
+            .zip(oop[..n].par_chunks_mut(TASK))
+            .zip(points.par_chunks(TASK))
+            .enumerate()
+            .filter_map(|(k, ((o, r), pts))| {
+                let mut hint = 0usize;
+                for (i, ((o, r), p)) in o.iter_mut().zip(r.iter_mut()).zip(pts).enumerate() {
+                    let fail = |msg: String| Some((k * TASK + i, msg));
+                    let time = match convert(p.gps_time, las_scale, traj_scale, week) {
+                        Ok(t) => t,
+                        Err(e) => return fail(e),
+                    };
+                    let ecef = match crs.to_ecef(p.xyz) {
+                        Ok(e) => e,
+                        Err(e) => return fail(e),
+                    };
+                    match recover(&geo, &trajectory, time, &ecef, &mut hint) {
+                        Ok(m) => {
+                            *o = MeasurementRecord {
+                                time,
+                                range: m.range,
+                                scan_angle_deg: m.scan_angle.to_degrees(),
+                                intensity: p.intensity,
+                                return_number: p.return_number,
+                                strip: p.point_source_id,
+                            };
+                            *r = m.out_of_plane;
+                        }
+                        Err(e) => return fail(format!("GPS time {}: {e}", p.gps_time)),
+                    }
+                }
+                None
+            })
+            .min_by_key(|(i, _)| *i);
+        if let Some((i, msg)) = failure {
+            bail!("{}: point {}: {msg}", las_path.display(), base + i as u64 + 1);
+        }
+        for (m, r) in out[..n].iter().zip(&oop[..n]) {
+            stats.range = [stats.range[0].min(m.range), stats.range[1].max(m.range)];
+            stats.angle = [
+                stats.angle[0].min(m.scan_angle_deg),
+                stats.angle[1].max(m.scan_angle_deg),
+            ];
+            stats.oop_sq += r * r;
+            stats.oop_max = stats.oop_max.max(r.abs());
+        }
+        stats.points += n as u64;
+        if binary {
+            writer.write(&out[..n])?;
+        } else {
+            writer.write_with_extra(&out[..n], &oop[..n])?;
+        }
+        pb.set_position(stats.points);
+    }
+    pb.finish_and_clear();
+    let count = writer.finish().with_context(|| a.output.display().to_string())?;
+    if !a.quiet {
+        if count == 0 {
+            eprintln!("0 points -> {}", a.output.display());
+        } else {
+            eprintln!(
+                "{count} points -> {}: range {:.3}–{:.3} m, scan angle {:.3}–{:.3}°, out-of-plane residual \
+                 RMS {:.3} m, max {:.3} m",
+                a.output.display(),
+                stats.range[0],
+                stats.range[1],
+                stats.angle[0],
+                stats.angle[1],
+                (stats.oop_sq / count as f64).sqrt(),
+                stats.oop_max
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,317 @@
+//! `alscal measurements` end to end: leeward's known answer, round trips LAS → measurements →
+//! LAS through `alscal georef`, GPS time scales, and bad input.
+
+use rand::{Rng, SeedableRng};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn alscal() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_alscal"))
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn ok(o: Output) -> Output {
+    assert!(
+        o.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn measurements(las: &Path, traj: &Path, system: &Path, out: &Path, extra: &[&str]) -> Output {
+    alscal()
+        .arg("measurements")
+        .arg("--las")
+        .arg(las)
+        .arg("--trajectory")
+        .arg(traj)
+        .arg("--system")
+        .arg(system)
+        .arg("--output")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn georef(meas: &Path, traj: &Path, system: &Path, out: &Path, crs: &str) -> Output {
+    alscal()
+        .arg("georef")
+        .arg("--measurements")
+        .arg(meas)
+        .arg("--trajectory")
+        .arg(traj)
+        .arg("--system")
+        .arg(system)
+        .arg("--output")
+        .arg(out)
+        .arg("--crs")
+        .arg(crs)
+        .arg("--quiet")
+        .output()
+        .unwrap()
+}
+
+/// Rows of a CSV with a header, as (header, rows of f64).
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))
+}
+
+#[test]
+fn leeward_first_point_recovers_its_range_and_scan_angle() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.csv");
+    let d = repo().join("tests/data/leeward");
+    ok(measurements(
+        &d.join("points.las"),
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &out,
+        &[],
+    ));
+    let (h, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 1325);
+    let first = &rows[0];
+    assert_eq!(first[col(&h, "time")], 400825.80571932);
+    // leeward's own test: range ≈ 4660.10 m (max_relative 1e-2). Its range is the same quantity
+    // (scanner-to-point distance, zero lever arm); it takes the nearest SBET record where alscal
+    // interpolates, a pose difference of up to 2.5 ms (0.27 m along track at 110 m/s): 0.1 m.
+    let range = first[col(&h, "range")];
+    assert!((range - 4660.10).abs() < 0.1, "range {range}");
+    // The LAS file's own scan angle rank for this point is 22 (whole degrees); leeward's
+    // body-frame off-nadir angle is 23.1°: within a degree of 22.
+    let angle = first[col(&h, "scan_angle")];
+    assert!((angle - 22.0).abs() < 1.0, "scan angle {angle}");
+    // Strip and attributes come from the LAS point.
+    assert_eq!(first[col(&h, "strip")], 36.0);
+    assert_eq!(first[col(&h, "return_number")], 1.0);
+    // The recovered angles follow the file's scan angle ranks (−30…29) within a degree.
+    let mut las = alscal_formats::las_read::LasReader::open(d.join("points.las")).unwrap();
+    let mut pts = Vec::new();
+    las.next_chunk(&mut pts, 2000).unwrap();
+    let worst = pts
+        .iter()
+        .zip(&rows)
+        .map(|(p, r)| (p.scan_angle_deg - r[col(&h, "scan_angle")]).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1.0, "worst scan angle difference to the LAS ranks {worst}°");
+}
+
+#[test]
+fn leeward_round_trip_moves_each_point_by_its_out_of_plane_residual() {
+    // LAS → measurements → LAS: the re-georeferenced point is the original up to what the
+    // (range, angle) pair cannot carry: the out-of-plane residual s_x, which moves it by
+    // √(s_x² + (ρ* − √(ρ*² − s_x²))²) (inverse.rs). leeward's config has no scan-plane yaw, and
+    // the residuals reach 600 m: docs/leeward.md.
+    let dir = tempfile::tempdir().unwrap();
+    let d = repo().join("tests/data/leeward");
+    let m = dir.path().join("m.csv");
+    ok(measurements(
+        &d.join("points.las"),
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &m,
+        &[],
+    ));
+    let back = dir.path().join("back.csv");
+    ok(georef(&m, &d.join("sbet.out"), &d.join("system.toml"), &back, "utm:11n"));
+    let (hm, rm) = read_csv(&m);
+    let (hb, rb) = read_csv(&back);
+    let mut las = alscal_formats::las_read::LasReader::open(d.join("points.las")).unwrap();
+    let mut pts = Vec::new();
+    las.next_chunk(&mut pts, 2000).unwrap();
+    let crs = alscal_formats::crs::PointCrs::from_epsg(32611).unwrap();
+    let mut worst: f64 = 0.0;
+    for ((p, m), b) in pts.iter().zip(&rm).zip(&rb) {
+        // Compared in ECEF (UTM distances carry the point scale factor).
+        let e0 = crs.to_ecef(p.xyz).unwrap();
+        let e1 = crs
+            .to_ecef([b[col(&hb, "easting")], b[col(&hb, "northing")], b[col(&hb, "height")]])
+            .unwrap();
+        let r = m[col(&hm, "out_of_plane")];
+        let rho = m[col(&hm, "range")];
+        let predicted = (r * r + (rho - (rho * rho - r * r).sqrt()).powi(2)).sqrt();
+        worst = worst.max(((e1 - e0).norm() - predicted).abs());
+    }
+    // CSV carries full precision; UTM ↔ geodetic round trips are sub-micrometre: 1 mm.
+    assert!(worst < 1e-3, "worst {worst} m");
+}
+
+/// A synthetic survey: a 10 Hz trajectory over 20 s and random measurements.
+fn synthetic(dir: &Path, time0: f64) -> (PathBuf, PathBuf, PathBuf) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let traj = dir.join("traj.csv");
+    let mut t = String::from("time,lat,lon,height,roll,pitch,heading\n");
+    for i in 0..=200 {
+        let s = i as f64 * 0.1;
+        t.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            time0 + s,
+            37.7 + s * 4e-4,
+            -119.0 + s * 3e-4,
+            2500.0 + 3.0 * (s * 0.3).sin(),
+            2.0 * (s * 0.5).sin(),
+            1.0 + 0.5 * (s * 0.4).cos(),
+            33.0 + 0.2 * s
+        ));
+    }
+    std::fs::write(&traj, t).unwrap();
+    let meas = dir.join("meas.csv");
+    let mut m = String::from("time,range,scan_angle,intensity,return_number,strip\n");
+    for i in 0..3000 {
+        m.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            time0 + 0.05 + i as f64 * 19.9 / 3000.0,
+            rng.random_range(800.0..3500.0),
+            rng.random_range(-35.0..35.0),
+            rng.random_range(0..60000),
+            rng.random_range(1..5),
+            7 + i / 1000
+        ));
+    }
+    std::fs::write(&meas, m).unwrap();
+    let system = dir.join("system.toml");
+    std::fs::write(
+        &system,
+        "[trajectory]\nreference = \"antenna\"\n[lever_arms]\nscanner = [0.3, -0.1, 0.4]\nantenna = [-0.5, 0.2, -1.6]\n\
+         [mounting]\nroll = 0.5\npitch = -0.3\nyaw = 1.0\n[errors]\nrange_bias = 0.05\nrange_scale_ppm = 30\n\
+         scan_angle_offset = 0.02\nscan_angle_scale_ppm = 200\nscan_plane_tilt = 0.03\nboresight = [0.1, -0.2, 0.3]\n\
+         ins_attitude = [0.01, 0.02, -0.03]\nlever_arm_scanner = [0.02, 0.01, -0.03]\nlever_arm_antenna = [0.0, 0.03, 0.01]\n\
+         gnss_bias_ned = [0.1, -0.2, 0.05]\ntime_offset = 0.0003\n",
+    )
+    .unwrap();
+    (traj, meas, system)
+}
+
+#[test]
+fn synthetic_round_trip_reproduces_coordinates_and_measurements() {
+    let dir = tempfile::tempdir().unwrap();
+    let (traj, meas, system) = synthetic(dir.path(), 400000.0);
+    for ext in ["las", "laz"] {
+        let las = dir.path().join(format!("p.{ext}"));
+        ok(georef(&meas, &traj, &system, &las, "utm"));
+        let rec = dir.path().join("rec.csv");
+        ok(measurements(&las, &traj, &system, &rec, &[]));
+        // The recovered measurements are the original ones: the LAS stores coordinates to 0.1 mm
+        // (rounding ≤ 0.05 mm per axis, 0.087 mm in 3D), which moves range and ρ·Δα by as much;
+        // 1 mm beyond that resolution is the brief's bound.
+        let (h0, r0) = read_csv(&meas);
+        let (h1, r1) = read_csv(&rec);
+        assert_eq!(r0.len(), r1.len());
+        let bound = 1e-3 + 0.087e-3;
+        for (a, b) in r0.iter().zip(&r1) {
+            assert_eq!(a[col(&h0, "time")], b[col(&h1, "time")]);
+            assert!((a[col(&h0, "range")] - b[col(&h1, "range")]).abs() < bound);
+            let dang = (a[col(&h0, "scan_angle")] - b[col(&h1, "scan_angle")]).to_radians();
+            assert!((dang * a[col(&h0, "range")]).abs() < bound);
+            assert!(b[col(&h1, "out_of_plane")].abs() < bound);
+            for c in ["intensity", "return_number", "strip"] {
+                assert_eq!(a[col(&h0, c)], b[col(&h1, c)], "{c}");
+            }
+        }
+        // Georeferencing the recovered measurements reproduces the points.
+        let p0 = dir.path().join("p0.csv");
+        let p1 = dir.path().join("p1.csv");
+        ok(georef(&meas, &traj, &system, &p0, "ecef"));
+        ok(georef(&rec, &traj, &system, &p1, "ecef"));
+        let (_, q0) = read_csv(&p0);
+        let (_, q1) = read_csv(&p1);
+        let worst = q0
+            .iter()
+            .zip(&q1)
+            .map(|(a, b)| ((a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2) + (a[3] - b[3]).powi(2)).sqrt())
+            .fold(0.0, f64::max);
+        assert!(worst < bound, "{ext}: worst {worst} m");
+    }
+}
+
+#[test]
+fn adjusted_standard_las_times_need_and_use_the_gps_week() {
+    let dir = tempfile::tempdir().unwrap();
+    // The LAS in adjusted standard GPS time: week 1660, second 400000 → 1660·604800 + 400000 − 1e9.
+    let week = 1660u32;
+    let adjusted0 = week as f64 * 604_800.0 - 1e9 + 400000.0;
+    let (traj_adj, meas_adj, system) = synthetic(dir.path(), adjusted0);
+    let las = dir.path().join("adj.las");
+    ok(georef(&meas_adj, &traj_adj, &system, &las, "utm"));
+    // The same trajectory in seconds of the week.
+    let sub = dir.path().join("sow");
+    std::fs::create_dir(&sub).unwrap();
+    let (traj_sow, meas_sow, _) = synthetic(&sub, 400000.0);
+    let rec = dir.path().join("rec.csv");
+    let o = measurements(&las, &traj_sow, &system, &rec, &[]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--gps-week") && e.contains("adj.las"), "{e}");
+    assert!(!rec.exists());
+    ok(measurements(&las, &traj_sow, &system, &rec, &["--gps-week", "1660"]));
+    let (h0, r0) = read_csv(&meas_sow);
+    let (h1, r1) = read_csv(&rec);
+    for (a, b) in r0.iter().zip(&r1) {
+        // Adjusted times near 4e7 s carry 7e-9 s of f64 resolution, the conversion adds
+        // one rounding: 1e-7 s; at 250 m/s that is 25 μm.
+        assert!((a[col(&h0, "time")] - b[col(&h1, "time")]).abs() < 1e-7);
+        assert!((a[col(&h0, "range")] - b[col(&h1, "range")]).abs() < 1.1e-3);
+    }
+    // A wrong week puts every point outside the trajectory: an error naming the point.
+    let o = measurements(&las, &traj_sow, &system, &rec, &["--gps-week", "1661"]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("point 1:") && e.contains("outside the trajectory"), "{e}");
+}
+
+#[test]
+fn bad_inputs_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = repo().join("tests/data/leeward");
+    let out = dir.path().join("m.csv");
+    // Point format 0 has no GPS time.
+    let o = measurements(
+        &repo().join("tests/data/las/formats/pf0.las"),
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &out,
+        &[],
+    );
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("pf0.las") && e.contains("no GPS time"), "{e}");
+    // Points outside the trajectory's time span.
+    let o = measurements(
+        &repo().join("tests/data/las/mvk-thin.las"),
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &out,
+        &[],
+    );
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("mvk-thin.las: point 1:") && e.contains("outside the trajectory"), "{e}");
+    assert!(!out.exists());
+    // Unsupported output extension.
+    let o = measurements(
+        &d.join("points.las"),
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &dir.path().join("m.txt"),
+        &[],
+    );
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("must end in .csv or .alsm"));
+}
