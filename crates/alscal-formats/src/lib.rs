@@ -1,6 +1,6 @@
 //! # alscal-formats: the files surveyors have
 //!
-//! - [`sbet`]: Applanix SBET trajectories (read, write);
+//! - [`sbet`]: Applanix SBET trajectories (read, write); [`smrmsg`]: their SMRMSG accuracy files;
 //! - [`trajectory`]: trajectory CSV and the dispatch between CSV and SBET;
 //! - [`measurements`]: laser measurements as CSV or the `.alsm` binary format;
 //! - [`system`]: the system file (TOML), strict about unknown keys;
@@ -21,6 +21,7 @@ pub mod las;
 pub mod las_read;
 pub mod measurements;
 pub mod sbet;
+pub mod smrmsg;
 pub mod system;
 pub mod trajectory;
 
