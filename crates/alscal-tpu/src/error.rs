@@ -52,14 +52,6 @@ pub enum TpuError {
         /// What is wrong.
         problem: String,
     },
-    /// A feature whose input format is provided by another part of the project not yet available.
-    #[error("{what} is not available yet: {why}")]
-    NotAvailable {
-        /// The feature.
-        what: &'static str,
-        /// Why, and what to do instead.
-        why: &'static str,
-    },
     /// The model could not be evaluated (time outside the trajectory, non-finite input).
     #[error(transparent)]
     Model(#[from] ModelError),

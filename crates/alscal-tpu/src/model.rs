@@ -316,13 +316,17 @@ pub struct UncertaintyModel {
     pub epochs: Option<SigmaSeries>,
     /// The calibration's covariance (added).
     pub calibration: Option<CalibrationCovariance>,
+    /// The SMRMSG file named by `sources.smrmsg` (resolved against the uncertainty file's folder).
+    /// This crate reads no trajectory files: the caller reads it (`alscal_formats::smrmsg`) and
+    /// sets [`UncertaintyModel::epochs`]; until then the constant sigmas apply.
+    pub smrmsg: Option<PathBuf>,
 }
 
 impl UncertaintyModel {
     /// From the file's contents (`path` names the file in errors and anchors relative paths).
     ///
-    /// The SMRMSG hook: `sources.smrmsg` is rejected with [`TpuError::NotAvailable`] until the
-    /// project's SMRMSG reader exists; a caller holding records sets [`UncertaintyModel::epochs`].
+    /// `sources.smrmsg` is only resolved to a path ([`UncertaintyModel::smrmsg`]); the caller
+    /// reads the file and sets [`UncertaintyModel::epochs`].
     pub fn from_file(file: &UncertaintyFile, path: &Path) -> Result<Self, TpuError> {
         let d = core::f64::consts::PI / 180.0;
         let check = |key: &str, v: f64| -> Result<f64, TpuError> {
@@ -355,12 +359,6 @@ impl UncertaintyModel {
             });
         }
         let base = path.parent().unwrap_or(Path::new("."));
-        if f.sources.smrmsg.is_some() {
-            return Err(TpuError::NotAvailable {
-                what: "sources.smrmsg (per-epoch sigmas from an SMRMSG file)",
-                why: "the SMRMSG reader is not on this branch yet; give constant [gnss] and [ins] sigmas",
-            });
-        }
         let calibration = match &f.sources.calibration {
             Some(p) => Some(CalibrationCovariance::read(&base.join(p))?),
             None => None,
@@ -404,6 +402,7 @@ impl UncertaintyModel {
             },
             epochs: None,
             calibration,
+            smrmsg: f.sources.smrmsg.as_ref().map(|p| base.join(p)),
         })
     }
 
@@ -468,8 +467,8 @@ mod tests {
         assert!(e.to_string().contains("range.sigma"), "{e}");
         let e = UncertaintyModel::parse("[footprint]\nmax_incidence = 90\n", Path::new("u.toml")).unwrap_err();
         assert!(e.to_string().contains("max_incidence"), "{e}");
-        let e = UncertaintyModel::parse("[sources]\nsmrmsg = \"x.out\"\n", Path::new("u.toml")).unwrap_err();
-        assert!(matches!(e, TpuError::NotAvailable { .. }), "{e}");
+        let m = UncertaintyModel::parse("[sources]\nsmrmsg = \"x.out\"\n", Path::new("dir/u.toml")).unwrap();
+        assert_eq!(m.smrmsg.as_deref(), Some(Path::new("dir/x.out")));
     }
 
     #[test]

@@ -206,6 +206,7 @@ mod tests {
             },
             epochs: None,
             calibration: None,
+            smrmsg: None,
         }
     }
 

@@ -33,6 +33,8 @@ enum Command {
     Georef(commands::georef::GeorefArgs),
     /// Recover range and scan angle from LAS/LAZ points, a trajectory and a system file (the inverse of georef).
     Measurements(commands::measurements::MeasurementsArgs),
+    /// Per-point total propagated uncertainty (TPU) with a Monte Carlo check (docs/uncertainty.md).
+    Tpu(commands::tpu::TpuArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => commands::demo::run(a),
         Command::Georef(a) => commands::georef::run(a),
         Command::Measurements(a) => commands::measurements::run(a),
+        Command::Tpu(a) => commands::tpu::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
