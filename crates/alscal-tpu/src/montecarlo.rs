@@ -19,7 +19,6 @@
 use crate::model::UncertaintyModel;
 use crate::propagate::{Cursor, Propagator, SurfaceNormal};
 use alscal_model::frames::Rotation;
-use alscal_model::geodesy::r_ecef_enu;
 use alscal_model::georef::{Georeferencer, Measurement};
 use alscal_model::params::Param;
 use alscal_model::rotation::RollPitchYaw;
@@ -87,7 +86,7 @@ pub fn monte_carlo(
     let prop = Propagator::new(system, model.clone());
     let tpu = prop.measurement(trajectory, m, normal, &mut Cursor::default())?;
     let p0 = tpu.point.v;
-    let r_enu = r_ecef_enu(tpu.position.lat, tpu.position.lon).m;
+    let r_enu = tpu.enu;
 
     let geo0 = Georeferencer::new(system);
     let t0 = m.time + geo0.time_offset;
@@ -181,6 +180,7 @@ mod tests {
     use crate::calibration::CalibrationCovariance;
     use crate::model::{Footprint, NormalSource};
     use crate::propagate::tests::random_case;
+    use alscal_model::geodesy::r_ecef_enu;
     use nalgebra::DMatrix;
     use std::path::Path;
 

@@ -53,7 +53,7 @@
 
 use crate::model::UncertaintyModel;
 use alscal_model::frames::{Ecef, Vector};
-use alscal_model::geodesy::{ecef_to_geodetic_trig, Geodetic};
+use alscal_model::geodesy::{ecef_to_geodetic, Geodetic, WGS84_A, WGS84_B};
 use alscal_model::georef::{Georeferencer, Measurement};
 use alscal_model::jacobian::{JacobianEvaluator, PointJacobian};
 use alscal_model::params::Param;
@@ -87,8 +87,8 @@ pub enum SurfaceNormal {
 pub struct PointTpu {
     /// The ground point, ECEF.
     pub point: Vector<Ecef>,
-    /// The ground point, geodetic.
-    pub position: Geodetic,
+    /// ECEF → east/north/up at the point (rows: the east, north and up unit vectors).
+    pub enu: Matrix3<f64>,
     /// The 3 × 3 covariance in east, north, up at the point, m².
     pub covariance: Matrix3<f64>,
     /// Incidence angle (beam to surface normal) used, radians; NaN without a normal.
@@ -96,6 +96,11 @@ pub struct PointTpu {
 }
 
 impl PointTpu {
+    /// The ground point, geodetic (computed on demand: Bowring's iteration).
+    #[inline]
+    pub fn position(&self) -> Geodetic {
+        ecef_to_geodetic(&self.point)
+    }
     /// 1-sigma east, m.
     #[inline]
     pub fn sigma_east(&self) -> f64 {
@@ -188,25 +193,58 @@ impl Propagator {
 
     /// The derivatives of the point with respect to the INS roll, pitch and heading (Euler
     /// angles of `R_NG`), m/rad, ECEF (module documentation).
-    pub fn euler_columns(&self, pose: &Pose, jp: &PointJacobian, range: f64, scan_angle: f64) -> [Vector3<f64>; 3] {
+    pub fn euler_columns(&self, pose: &Pose, jp: &PointJacobian, range: f64, _scan_angle: f64) -> [Vector3<f64>; 3] {
         let geo = self.jac.georeferencer();
-        let b = geo.body_vector(range, scan_angle).v;
-        let r_ng = pose.attitude.m;
-        let q0 = r_ng * b;
         let cols = &jp.columns;
-        let r_gw = Matrix3::from_columns(&[
-            cols.column(Param::GnssBiasN.index()).into_owned(),
-            cols.column(Param::GnssBiasE.index()).into_owned(),
-            cols.column(Param::GnssBiasD.index()).into_owned(),
+        let c = |p: Param| cols.column(p.index()).into_owned();
+        // M = R_GW ΔR_NG R_NG is the lever-arm columns; M b = (M R_LN* d) ρ* + M (a_L* − a_G*).
+        let m = Matrix3::from_columns(&[
+            c(Param::LeverArmScannerX),
+            c(Param::LeverArmScannerY),
+            c(Param::LeverArmScannerZ),
         ]);
-        let a = r_gw * geo.dr_ng.m;
+        let mb = c(Param::RangeBias) * geo.range(range) + m * geo.lever.v;
+        // A = R_GW ΔR_NG = M R_NGᵀ; A (e × q0) = (A e) × (A q0) and A q0 = M b.
+        let r_ng = pose.attitude.m;
+        let a = m * r_ng.transpose();
         let e_r = r_ng.column(0).into_owned();
         let hn = e_r.x.hypot(e_r.y);
         // At pitch ±90° the heading is undefined; any horizontal axis is then as good.
         let (ch, sh) = if hn > 1e-12 { (e_r.x / hn, e_r.y / hn) } else { (1.0, 0.0) };
-        let e_p = Vector3::new(-sh, ch, 0.0);
-        let e_h = Vector3::new(0.0, 0.0, 1.0);
-        [a * e_r.cross(&q0), a * e_p.cross(&q0), a * e_h.cross(&q0)]
+        let a_r = m.column(0).into_owned(); // A R_NG x̂ = M x̂
+        let a_p = a * Vector3::new(-sh, ch, 0.0);
+        let a_h = a.column(2).into_owned();
+        [a_r.cross(&mb), a_p.cross(&mb), a_h.cross(&mb)]
+    }
+
+    /// ECEF → ENU at the ground point `P`, without trigonometry: the up axis is the ellipsoid
+    /// normal at the foot of `P`, `n ∝ (F_x/a², F_y/a², F_z/b²)` with `F = P − h n₀`, where
+    /// `n₀` is the same expression at `P` itself (off by ≈ h e²/a ≈ 3e-6 rad at 3 km) and `h` the
+    /// point's height estimated from the trajectory height and the up component of the
+    /// displacement (good to (|q|²/2R) ≈ 5 m); one such step leaves ≈ 1e-8 rad. East is
+    /// `k̂ × n` normalised (k̂ the Earth's axis), north `n × east`. Falls back to the trajectory
+    /// point's axes within 1e-9 rad of a pole.
+    #[inline]
+    fn enu_at_point(jp: &PointJacobian, height: f64, mb: Vector3<f64>, gnss_bias: Vector3<f64>) -> Matrix3<f64> {
+        let cols = &jp.columns;
+        let north0 = cols.column(Param::GnssBiasN.index()).into_owned();
+        let east0 = cols.column(Param::GnssBiasE.index()).into_owned();
+        let up0 = -cols.column(Param::GnssBiasD.index()).into_owned();
+        let v = mb + north0 * gnss_bias.x + east0 * gnss_bias.y - up0 * gnss_bias.z;
+        let h = height + up0.dot(&v);
+        let p = jp.point.v;
+        let (ia2, ib2) = (1.0 / (WGS84_A * WGS84_A), 1.0 / (WGS84_B * WGS84_B));
+        let n0 = Vector3::new(p.x * ia2, p.y * ia2, p.z * ib2).normalize();
+        let f = p - n0 * h;
+        let up = Vector3::new(f.x * ia2, f.y * ia2, f.z * ib2).normalize();
+        let r = up.x.hypot(up.y);
+        let (east, north) = if r > 1e-9 {
+            let e = Vector3::new(-up.y / r, up.x / r, 0.0);
+            (e, up.cross(&e))
+        } else {
+            (east0, north0)
+        };
+        Matrix3::from_rows(&[east.transpose(), north.transpose(), up.transpose()])
     }
 
     /// The point and its covariance for a pulse whose pose and pose rate at `t + δt` are known,
@@ -234,10 +272,16 @@ impl Propagator {
             }
         };
 
-        // The ground point in geodetic and its ENU axes.
-        let (position, sl, cl) = ecef_to_geodetic_trig(&jp.point);
-        let (so, co) = position.lon.sin_cos();
-        let up = Vector3::new(cl * co, cl * so, sl);
+        // ENU axes at the ground point.
+        let geo = self.jac.georeferencer();
+        let lever_m = Matrix3::from_columns(&[
+            col(Param::LeverArmScannerX),
+            col(Param::LeverArmScannerY),
+            col(Param::LeverArmScannerZ),
+        ]);
+        let mb = col(Param::RangeBias) * geo.range(range) + lever_m * geo.lever.v;
+        let r = Self::enu_at_point(&jp, pose.position.height, mb, geo.gnss_bias.v);
+        let up = r.row(2).transpose();
 
         // Range: noise plus the footprint on the surface, along the beam.
         let beam = col(Param::RangeBias);
@@ -253,13 +297,12 @@ impl Propagator {
         let incidence = match n {
             Some(n) => {
                 let c = beam.dot(&n).abs().min(1.0);
-                let theta = c.acos().min(m.footprint.max_incidence);
                 if self.quarter_divergence > 0.0 {
-                    let tan = theta.tan().min(self.tan_max);
-                    let sf = self.georeferencer().range(range) * self.quarter_divergence * tan;
+                    let tan = if c > 0.0 { ((1.0 - c * c).sqrt() / c).min(self.tan_max) } else { self.tan_max };
+                    let sf = geo.range(range) * self.quarter_divergence * tan;
                     range_var += sf * sf;
                 }
-                theta
+                c.acos().min(m.footprint.max_incidence)
             }
             None => f64::NAN,
         };
@@ -311,11 +354,9 @@ impl Propagator {
             }
         }
 
-        // ECEF → ENU at the point: rows east, north, up.
-        let r = Matrix3::new(-so, co, 0.0, -sl * co, -sl * so, cl, up.x, up.y, up.z);
         PointTpu {
             point: jp.point,
-            position,
+            enu: r,
             covariance: r * s * r.transpose(),
             incidence,
         }
@@ -376,7 +417,7 @@ impl Propagator {
             measurements.len(),
             PointTpu {
                 point: Vector::zeros(),
-                position: Geodetic::default(),
+                enu: Matrix3::identity(),
                 covariance: Matrix3::zeros(),
                 incidence: f64::NAN,
             },
@@ -499,6 +540,24 @@ pub(crate) mod tests {
         }
     }
 
+    /// The ENU axes at the point (foot-point normal, no trigonometry) against the exact ones at
+    /// the point's geodetic latitude and longitude (Bowring), ranges 300–8000 m, latitudes to 80°:
+    /// within 1e-7 rad (the one-step foot-point estimate leaves ≈ 1e-8 rad).
+    #[test]
+    fn enu_axes_at_the_point_match_the_exact_ones() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        for _ in 0..300 {
+            let (system, trajectory, m) = random_case(&mut rng);
+            let p = Propagator::new(&system, UncertaintyModel::default());
+            let t = p
+                .measurement(&trajectory, &m, SurfaceNormal::None, &mut Cursor::default())
+                .unwrap();
+            let g = t.position();
+            let exact = alscal_model::geodesy::r_ecef_enu(g.lat, g.lon).m;
+            assert!((t.enu - exact).amax() < 1e-7, "{}", (t.enu - exact).amax());
+        }
+    }
+
     #[test]
     fn gnss_noise_alone_passes_through_to_enu() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -562,7 +621,7 @@ pub(crate) mod tests {
     fn confidence_levels_follow_nssda() {
         let t = PointTpu {
             point: Vector::zeros(),
-            position: Geodetic::default(),
+            enu: Matrix3::identity(),
             covariance: Matrix3::from_diagonal(&Vector3::new(0.04, 0.04, 0.09)),
             incidence: f64::NAN,
         };

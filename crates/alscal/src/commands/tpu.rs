@@ -13,7 +13,6 @@ use alscal_formats::measurements::{MeasurementReader, MeasurementRecord};
 use alscal_formats::smrmsg::read_smrmsg;
 use alscal_formats::system::read_system;
 use alscal_formats::trajectory::read_trajectory;
-use alscal_model::geodesy::r_ecef_enu;
 use alscal_model::inverse::recover;
 use alscal_model::prelude::*;
 use alscal_tpu::model::{EpochSigma, NormalSource, SigmaSeries};
@@ -191,13 +190,14 @@ fn format_row(s: &mut String, m: &Measurement, t: &PointTpu, strip: u16) {
     } else {
         String::new()
     };
+    let g = t.position();
     let _ = writeln!(
         s,
         "{:.6},{:.9},{:.9},{:.4},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.6e},{:.6e},{:.6e},{inc},{strip}",
         m.time,
-        t.position.lat.to_degrees(),
-        t.position.lon.to_degrees(),
-        t.position.height,
+        g.lat.to_degrees(),
+        g.lon.to_degrees(),
+        g.height,
         t.sigma_east(),
         t.sigma_north(),
         t.sigma_up(),
@@ -387,7 +387,7 @@ pub fn run(a: TpuArgs) -> Result<()> {
             acc.add(*s, t);
             let g = done + i as u64;
             if g % map_stride == 0 {
-                let (o, r) = origin.get_or_insert_with(|| (t.point, r_ecef_enu(t.position.lat, t.position.lon).m));
+                let (o, r) = origin.get_or_insert_with(|| (t.point, t.enu));
                 let d = *r * (t.point - *o).v;
                 map.push(MapPoint {
                     east: d.x,
