@@ -31,6 +31,8 @@ enum Command {
     Demo(commands::demo::DemoArgs),
     /// Georeference laser measurements with a trajectory and a system file (seed eq. 2).
     Georef(commands::georef::GeorefArgs),
+    /// Describe a LAS/LAZ, trajectory, SMRMSG, measurement or system file (text, or --json).
+    Info(commands::info::InfoArgs),
     /// Recover range and scan angle from LAS/LAZ points, a trajectory and a system file (the inverse of georef).
     Measurements(commands::measurements::MeasurementsArgs),
 }
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => commands::demo::run(a),
         Command::Georef(a) => commands::georef::run(a),
         Command::Measurements(a) => commands::measurements::run(a),
+        Command::Info(a) => commands::info::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

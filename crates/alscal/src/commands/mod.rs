@@ -2,3 +2,4 @@
 pub mod demo;
 pub mod georef;
 pub mod measurements;
+pub mod info;
