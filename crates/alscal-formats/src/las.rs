@@ -7,7 +7,16 @@
 //! to 1 km): the quantisation error is at most 0.05 mm, 20 times below the model's 1 mm, and
 //! the integers reach ±214 km from the offset. A point beyond that is an error, not a wrap.
 //! The extension `.laz` selects LAZ compression.
-
+//!
+//! # Extra bytes
+//!
+//! Per-point results (uncertainties, displacements, recovered measurements) are written as LAS
+//! 1.4 *extra bytes* (ASPRS LAS 1.4 R15, section 2.5.2 and Table 24): each field declared with
+//! [`ExtraField`] (a name of at most 32 bytes, `f32` or `f64`, a description) gets one 192-byte
+//! descriptor in the "Extra Bytes" VLR (user id `LASF_Spec`, record id 4) and its bytes after the
+//! 30 bytes of each point record, in declaration order. laspy, PDAL and LAStools read them by name.
+//! Write the values with [`LasWriter::write_with_extra`] (one row of `f64` per point; `f32` fields
+//! are rounded to `f32`).
 use crate::atomic::AtomicFile;
 use crate::crs::Crs;
 use crate::error::{FormatError, Result};
@@ -59,10 +68,103 @@ fn encode_format6(rec: &mut [u8], p: &LasPoint, t: &[Transform; 3]) -> std::resu
     Ok(())
 }
 
+/// The storage type of an extra-bytes field.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum ExtraType {
+    /// 32-bit float (LAS data type 9).
+    F32,
+    /// 64-bit float (LAS data type 10).
+    F64,
+}
+
+impl ExtraType {
+    fn size(self) -> usize {
+        match self {
+            ExtraType::F32 => 4,
+            ExtraType::F64 => 8,
+        }
+    }
+    fn code(self) -> u8 {
+        match self {
+            ExtraType::F32 => 9,
+            ExtraType::F64 => 10,
+        }
+    }
+}
+
+/// A named per-point field written as LAS extra bytes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExtraField {
+    /// Name (at most 32 bytes), e.g. `range`, `sigma_vertical`.
+    pub name: String,
+    /// Storage type.
+    pub kind: ExtraType,
+    /// Description (at most 32 bytes), e.g. the unit.
+    pub description: String,
+}
+
+impl ExtraField {
+    /// A field.
+    pub fn new(name: &str, kind: ExtraType, description: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            kind,
+            description: description.to_string(),
+        }
+    }
+}
+
+/// Names of the standard LAS dimensions (as laspy and PDAL spell them), which extra bytes may not take.
+const STANDARD_NAMES: [&str; 26] = [
+    "x", "y", "z", "intensity", "return_number", "number_of_returns", "synthetic", "key_point", "withheld",
+    "overlap", "scanner_channel", "scan_direction_flag", "edge_of_flight_line", "classification", "user_data",
+    "scan_angle", "scan_angle_rank", "point_source_id", "gps_time", "red", "green", "blue", "nir",
+    "wavepacket_index", "wavepacket_offset", "classification_flags",
+];
+
+/// The "Extra Bytes" VLR payload: one 192-byte descriptor per field.
+fn extra_bytes_vlr(fields: &[ExtraField]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(192 * fields.len());
+    for f in fields {
+        let mut d = [0u8; 192];
+        d[2] = f.kind.code();
+        d[3] = 0; // options: no no_data, min, max, scale or offset
+        let n = f.name.as_bytes();
+        d[4..4 + n.len().min(32)].copy_from_slice(&n[..n.len().min(32)]);
+        let t = f.description.as_bytes();
+        d[160..160 + t.len().min(32)].copy_from_slice(&t[..t.len().min(32)]);
+        out.extend_from_slice(&d);
+    }
+    out
+}
+
+/// Where the writer's coordinates live: the CRS's WKT and the LAS scale per axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputCrs {
+    /// OGC WKT (version 1) for the CRS VLR.
+    pub wkt: String,
+    /// LAS integer scale per axis.
+    pub scale: [f64; 3],
+    /// EPSG code (for messages and summaries).
+    pub epsg: u32,
+}
+
+impl From<Crs> for OutputCrs {
+    fn from(c: Crs) -> Self {
+        OutputCrs {
+            wkt: c.wkt(),
+            scale: c.las_scale(),
+            epsg: c.epsg(),
+        }
+    }
+}
+
 /// A streaming LAS/LAZ writer (nothing appears at the path until [`LasWriter::finish`]).
 pub struct LasWriter {
     path: PathBuf,
-    crs: Crs,
+    crs: OutputCrs,
+    extra: Vec<ExtraField>,
+    record_len: usize,
     file: Option<AtomicFile>,
     writer: Option<las::Writer<BufWriter<std::fs::File>>>,
     transforms: [Transform; 3],
@@ -82,11 +184,36 @@ impl std::fmt::Debug for LasWriter {
 impl LasWriter {
     /// Prepares a LAS (or, for `.laz`, LAZ) file in `crs`.
     pub fn create(path: impl AsRef<Path>, crs: Crs) -> Result<Self> {
+        Self::create_with(path, crs.into(), Vec::new())
+    }
+
+    /// Prepares a LAS/LAZ file in any CRS (WKT and scale given) with extra-bytes fields.
+    pub fn create_with(path: impl AsRef<Path>, crs: OutputCrs, extra: Vec<ExtraField>) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
+        for (i, f) in extra.iter().enumerate() {
+            if f.name.is_empty() || f.name.len() > 32 || f.description.len() > 32 {
+                return Err(FormatError::invalid(
+                    &path,
+                    format!("extra-bytes field {}: name of 1–32 bytes and description of at most 32 bytes", i + 1),
+                ));
+            }
+            if STANDARD_NAMES.iter().any(|n| n.eq_ignore_ascii_case(&f.name)) {
+                return Err(FormatError::invalid(
+                    &path,
+                    format!("extra-bytes field '{}' has the name of a standard LAS dimension", f.name),
+                ));
+            }
+            if extra[..i].iter().any(|g| g.name == f.name) {
+                return Err(FormatError::invalid(&path, format!("extra-bytes field '{}' declared twice", f.name)));
+            }
+        }
+        let record_len = FORMAT6_LEN + extra.iter().map(|f| f.kind.size()).sum::<usize>();
         let file = AtomicFile::create(&path)?;
         Ok(Self {
             path,
             crs,
+            extra,
+            record_len,
             file: Some(file),
             writer: None,
             transforms: [Transform {
@@ -99,7 +226,7 @@ impl LasWriter {
     }
 
     fn open(&mut self, first: Option<&LasPoint>) -> Result<()> {
-        let scale = self.crs.las_scale();
+        let scale = self.crs.scale;
         let mut t = [Transform {
             scale: 1.0,
             offset: 0.0,
@@ -115,6 +242,15 @@ impl LasWriter {
         self.transforms = t;
         let mut b = Builder::from(Version::new(1, 4));
         b.point_format = las::point::Format::new(6).map_err(|e| FormatError::invalid(&self.path, e.to_string()))?;
+        b.point_format.extra_bytes = (self.record_len - FORMAT6_LEN) as u16;
+        if !self.extra.is_empty() {
+            b.vlrs.push(las::Vlr {
+                user_id: "LASF_Spec".into(),
+                record_id: 4,
+                description: "Extra Bytes".into(),
+                data: extra_bytes_vlr(&self.extra),
+            });
+        }
         b.point_format.is_compressed = self
             .path
             .extension()
@@ -136,7 +272,7 @@ impl LasWriter {
             .into_header()
             .map_err(|e| FormatError::invalid(&self.path, e.to_string()))?;
         header
-            .set_wkt_crs(self.crs.wkt().into_bytes())
+            .set_wkt_crs(self.crs.wkt.clone().into_bytes())
             .map_err(|e| FormatError::invalid(&self.path, e.to_string()))?;
         let file = self.file.as_mut().expect("open before finish");
         let inner = file.file().try_clone().map_err(|e| FormatError::io(&self.path, e))?;
@@ -146,27 +282,58 @@ impl LasWriter {
         Ok(())
     }
 
-    /// Appends points.
+    /// The declared extra-bytes fields.
+    pub fn extra_fields(&self) -> &[ExtraField] {
+        &self.extra
+    }
+
+    /// Appends points (extra-bytes fields, if declared, are written as zero).
     pub fn write(&mut self, points: &[LasPoint]) -> Result<()> {
+        self.write_with_extra(points, &[])
+    }
+
+    /// Appends points with their extra-bytes values: `extra` holds one row of
+    /// `extra_fields().len()` values per point (or is empty: zeros).
+    pub fn write_with_extra(&mut self, points: &[LasPoint], extra: &[f64]) -> Result<()> {
         if points.is_empty() {
             return Ok(());
+        }
+        let k = self.extra.len();
+        if !extra.is_empty() && extra.len() != points.len() * k {
+            return Err(FormatError::invalid(
+                &self.path,
+                format!("{} extra values for {} points of {k} extra-bytes fields", extra.len(), points.len()),
+            ));
         }
         if self.writer.is_none() {
             self.open(points.first())?;
         }
-        // Encode in parallel into one slab of point format 6 records.
+        // Encode in parallel into one slab of point format 6 records (+ extra bytes).
+        let len = self.record_len;
         self.bytes.clear();
-        self.bytes.resize(points.len() * FORMAT6_LEN, 0);
+        self.bytes.resize(points.len() * len, 0);
         let transforms = self.transforms;
+        let kinds: Vec<ExtraType> = self.extra.iter().map(|f| f.kind).collect();
         let overflow = self
             .bytes
-            .par_chunks_mut(FORMAT6_LEN * 4096)
+            .par_chunks_mut(len * 4096)
             .zip(points.par_chunks(4096))
             .enumerate()
             .filter_map(|(c, (out, pts))| {
-                for (k, (rec, p)) in out.chunks_exact_mut(FORMAT6_LEN).zip(pts).enumerate() {
-                    if let Err(i) = encode_format6(rec, p, &transforms) {
-                        return Some((c * 4096 + k, i));
+                for (j, (rec, p)) in out.chunks_exact_mut(len).zip(pts).enumerate() {
+                    if let Err(i) = encode_format6(&mut rec[..FORMAT6_LEN], p, &transforms) {
+                        return Some((c * 4096 + j, i));
+                    }
+                    if !extra.is_empty() {
+                        let row = &extra[(c * 4096 + j) * k..(c * 4096 + j + 1) * k];
+                        let mut o = FORMAT6_LEN;
+                        for (v, t) in row.iter().zip(&kinds) {
+                            match t {
+                                ExtraType::F32 => rec[o..o + 4].copy_from_slice(&(*v as f32).to_le_bytes()),
+                                ExtraType::F64 => rec[o..o + 8].copy_from_slice(&v.to_le_bytes()),
+                            }
+                            o += t.size();
+                        }
                     }
                 }
                 None

@@ -254,6 +254,44 @@ impl LasReader {
             .map_err(|e| FormatError::invalid(&self.path, e))
     }
 
+    /// As [`LasReader::next_chunk`], also decoding the declared extra-bytes fields of each point
+    /// into `extra` (one row of `info().extra_bytes.len()` values per point, as `f64`; NaN for
+    /// fields of undocumented type or scaled/offset options this reader does not apply).
+    pub fn next_chunk_with_extra(&mut self, out: &mut Vec<LasRecord>, extra: &mut Vec<f64>, max: usize) -> Result<usize> {
+        let n = self.next_chunk(out, max)?;
+        extra.clear();
+        let fields = &self.info.extra_bytes;
+        if n == 0 || fields.is_empty() {
+            return Ok(n);
+        }
+        let len = self.data.record_len();
+        let fmt_extra = self.reader.header().point_format().extra_bytes as usize;
+        let base = len - fmt_extra;
+        extra.reserve(n * fields.len());
+        for rec in self.data.raw_bytes().chunks_exact(len) {
+            let mut o = base;
+            for f in fields {
+                let b = |k: usize| -> Option<&[u8]> { rec.get(o..o + k) };
+                let (v, size) = match f.data_type {
+                    1 => (b(1).map(|x| x[0] as f64), 1),
+                    2 => (b(1).map(|x| x[0] as i8 as f64), 1),
+                    3 => (b(2).map(|x| u16::from_le_bytes([x[0], x[1]]) as f64), 2),
+                    4 => (b(2).map(|x| i16::from_le_bytes([x[0], x[1]]) as f64), 2),
+                    5 => (b(4).map(|x| u32::from_le_bytes(x.try_into().expect("4")) as f64), 4),
+                    6 => (b(4).map(|x| i32::from_le_bytes(x.try_into().expect("4")) as f64), 4),
+                    7 => (b(8).map(|x| u64::from_le_bytes(x.try_into().expect("8")) as f64), 8),
+                    8 => (b(8).map(|x| i64::from_le_bytes(x.try_into().expect("8")) as f64), 8),
+                    9 => (b(4).map(|x| f32::from_le_bytes(x.try_into().expect("4")) as f64), 4),
+                    10 => (b(8).map(|x| f64::from_le_bytes(x.try_into().expect("8"))), 8),
+                    _ => (None, 0),
+                };
+                extra.push(v.unwrap_or(f64::NAN));
+                o += size;
+            }
+        }
+        Ok(n)
+    }
+
     /// Replaces `out`'s contents with up to `max` further points; returns how many (0 at the end).
     pub fn next_chunk(&mut self, out: &mut Vec<LasRecord>, max: usize) -> Result<usize> {
         out.clear();

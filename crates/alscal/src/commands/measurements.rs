@@ -2,7 +2,9 @@
 //! (range, scan angle) that produced them, by the exact inversion of the model
 //! (`alscal_model::inverse`), with each point's out-of-plane residual (a mounting diagnostic).
 
+use alscal_formats::crs::CrsRequest;
 use alscal_formats::gpstime::{convert, TimeScale};
+use alscal_formats::las::{ExtraField, ExtraType, LasPoint, LasWriter};
 use alscal_formats::las_read::{LasReader, LasRecord};
 use alscal_formats::measurements::{is_binary, Columns, MeasurementRecord, MeasurementWriter};
 use alscal_formats::system::read_system;
@@ -36,7 +38,10 @@ pub struct MeasurementsArgs {
     #[arg(long, value_name = "FILE")]
     pub system: PathBuf,
     /// Output measurements: .csv (time,range,scan_angle,intensity,return_number,strip,out_of_plane;
-    /// s, m, deg, -, -, point source id, m) or .alsm (binary, docs/formats.md; no out-of-plane column).
+    /// s, m, deg, -, -, point source id, m), .alsm (binary, docs/formats.md; no out-of-plane
+    /// column), or .las/.laz: the points themselves (LAS 1.4 point format 6, WGS 84 / UTM of the
+    /// first point, GPS time, scan angle, intensity, return number and point source id kept) with
+    /// extra bytes `range` (m), `recovered_scan_angle` (deg) and `out_of_plane` (m).
     #[arg(long, value_name = "FILE")]
     pub output: PathBuf,
     /// GPS week of the survey, needed when the LAS times and the trajectory times are on
@@ -67,9 +72,10 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
-    if ext != "csv" && ext != "alsm" {
-        bail!("{}: output must end in .csv or .alsm", a.output.display());
+    if !matches!(ext.as_str(), "csv" | "alsm" | "las" | "laz") {
+        bail!("{}: output must end in .csv, .alsm, .las or .laz", a.output.display());
     }
+    let las_out = ext == "las" || ext == "laz";
     let system = read_system(&a.system)?;
     let trajectory = read_trajectory(&a.trajectory)?;
     let mut reader = LasReader::open(&a.las)?;
@@ -97,11 +103,19 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
     let week = a.gps_week;
     let geo = Georeferencer::new(&system);
     let binary = is_binary(&a.output);
-    let mut writer = if binary {
-        MeasurementWriter::create(&a.output, Columns::ALL)?
+    enum Sink {
+        Meas(MeasurementWriter),
+        Las(Option<LasWriter>, Vec<LasPoint>, Vec<f64>),
+    }
+    let mut sink = if las_out {
+        Sink::Las(None, Vec::new(), Vec::new())
+    } else if binary {
+        Sink::Meas(MeasurementWriter::create(&a.output, Columns::ALL)?)
     } else {
-        MeasurementWriter::create_with_extra(&a.output, Columns::ALL, &["out_of_plane"])?
+        Sink::Meas(MeasurementWriter::create_with_extra(&a.output, Columns::ALL, &["out_of_plane"])?)
     };
+    let mut out_crs = None;
+    let mut ecef: Vec<[f64; 3]> = vec![[0.0; 3]; CHUNK];
     let pb = crate::progress::bar(Some(info.points), "measurements", a.quiet);
     let mut points: Vec<LasRecord> = Vec::with_capacity(CHUNK);
     let mut out: Vec<MeasurementRecord> = vec![MeasurementRecord::default(); CHUNK];
@@ -122,8 +136,9 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
             .par_chunks_mut(TASK)
             .zip(oop[..n].par_chunks_mut(TASK))
             .zip(points.par_chunks(TASK))
+            .zip(ecef[..n].par_chunks_mut(TASK))
             .enumerate()
-            .filter_map(|(k, ((o, r), pts))| {
+            .filter_map(|(k, (((o, r), pts), e))| {
                 let mut hint = 0usize;
                 for (i, ((o, r), p)) in o.iter_mut().zip(r.iter_mut()).zip(pts).enumerate() {
                     let fail = |msg: String| Some((k * TASK + i, msg));
@@ -135,6 +150,7 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
                         Ok(e) => e,
                         Err(e) => return fail(e),
                     };
+                    e[i] = ecef.to_array();
                     match recover(&geo, &trajectory, time, &ecef, &mut hint) {
                         Ok(m) => {
                             *o = MeasurementRecord {
@@ -166,15 +182,49 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
             stats.oop_max = stats.oop_max.max(r.abs());
         }
         stats.points += n as u64;
-        if binary {
-            writer.write(&out[..n])?;
-        } else {
-            writer.write_with_extra(&out[..n], &oop[..n])?;
+        match &mut sink {
+            Sink::Meas(w) if binary => w.write(&out[..n])?,
+            Sink::Meas(w) => w.write_with_extra(&out[..n], &oop[..n])?,
+            Sink::Las(w, buf, extra) => {
+                let c = *out_crs.get_or_insert_with(|| CrsRequest::Utm(None).resolve(&Vector::from_array(ecef[0])));
+                if w.is_none() {
+                    *w = Some(LasWriter::create_with(
+                        &a.output,
+                        c.into(),
+                        vec![
+                            ExtraField::new("range", ExtraType::F64, "recovered range, m"),
+                            ExtraField::new("recovered_scan_angle", ExtraType::F64, "recovered scan angle, deg"),
+                            ExtraField::new("out_of_plane", ExtraType::F64, "out-of-plane residual, m"),
+                        ],
+                    )?);
+                }
+                points[..n]
+                    .par_iter()
+                    .zip(ecef[..n].par_iter())
+                    .map(|(p, e)| LasPoint {
+                        xyz: c.coordinates(&Vector::from_array(*e)),
+                        gps_time: p.gps_time,
+                        scan_angle_deg: p.scan_angle_deg,
+                        intensity: p.intensity,
+                        return_number: p.return_number,
+                        point_source_id: p.point_source_id,
+                    })
+                    .collect_into_vec(buf);
+                extra.clear();
+                for (m, r) in out[..n].iter().zip(&oop[..n]) {
+                    extra.extend_from_slice(&[m.range, m.scan_angle_deg, *r]);
+                }
+                w.as_mut().expect("created above").write_with_extra(buf, extra)?;
+            }
         }
         pb.set_position(stats.points);
     }
     pb.finish_and_clear();
-    let count = writer.finish().with_context(|| a.output.display().to_string())?;
+    let count = match sink {
+        Sink::Meas(w) => w.finish().with_context(|| a.output.display().to_string())?,
+        Sink::Las(Some(w), ..) => w.finish()?,
+        Sink::Las(None, ..) => LasWriter::create(&a.output, CrsRequest::Utm(None).resolve(&Geodetic::default().to_ecef()))?.finish()?,
+    };
     if !a.quiet {
         if count == 0 {
             eprintln!("0 points -> {}", a.output.display());
