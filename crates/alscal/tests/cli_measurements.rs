@@ -313,5 +313,5 @@ fn bad_inputs_are_clear_errors() {
         &[],
     );
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("must end in .csv or .alsm"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("must end in .csv, .alsm, .las or .laz"));
 }
