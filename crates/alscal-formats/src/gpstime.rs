@@ -131,7 +131,10 @@ mod tests {
         assert!((convert(t, TimeScale::AdjustedStandard, TimeScale::WeekSeconds, Some(w)).unwrap() - s).abs() < 1e-7);
         let e = convert(s, TimeScale::WeekSeconds, TimeScale::AdjustedStandard, None).unwrap_err();
         assert!(e.contains("--gps-week"), "{e}");
-        assert_eq!(TimeScale::guess_from_times(400_825.0, 400_826.0), TimeScale::WeekSeconds);
+        assert_eq!(
+            TimeScale::guess_from_times(400_825.0, 400_826.0),
+            TimeScale::WeekSeconds
+        );
         assert_eq!(TimeScale::guess_from_times(t, t + 10.0), TimeScale::AdjustedStandard);
     }
 }

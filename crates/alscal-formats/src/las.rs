@@ -116,10 +116,32 @@ impl ExtraField {
 
 /// Names of the standard LAS dimensions (as laspy and PDAL spell them), which extra bytes may not take.
 const STANDARD_NAMES: [&str; 26] = [
-    "x", "y", "z", "intensity", "return_number", "number_of_returns", "synthetic", "key_point", "withheld",
-    "overlap", "scanner_channel", "scan_direction_flag", "edge_of_flight_line", "classification", "user_data",
-    "scan_angle", "scan_angle_rank", "point_source_id", "gps_time", "red", "green", "blue", "nir",
-    "wavepacket_index", "wavepacket_offset", "classification_flags",
+    "x",
+    "y",
+    "z",
+    "intensity",
+    "return_number",
+    "number_of_returns",
+    "synthetic",
+    "key_point",
+    "withheld",
+    "overlap",
+    "scanner_channel",
+    "scan_direction_flag",
+    "edge_of_flight_line",
+    "classification",
+    "user_data",
+    "scan_angle",
+    "scan_angle_rank",
+    "point_source_id",
+    "gps_time",
+    "red",
+    "green",
+    "blue",
+    "nir",
+    "wavepacket_index",
+    "wavepacket_offset",
+    "classification_flags",
 ];
 
 /// The "Extra Bytes" VLR payload: one 192-byte descriptor per field.
@@ -194,17 +216,26 @@ impl LasWriter {
             if f.name.is_empty() || f.name.len() > 32 || f.description.len() > 32 {
                 return Err(FormatError::invalid(
                     &path,
-                    format!("extra-bytes field {}: name of 1–32 bytes and description of at most 32 bytes", i + 1),
+                    format!(
+                        "extra-bytes field {}: name of 1–32 bytes and description of at most 32 bytes",
+                        i + 1
+                    ),
                 ));
             }
             if STANDARD_NAMES.iter().any(|n| n.eq_ignore_ascii_case(&f.name)) {
                 return Err(FormatError::invalid(
                     &path,
-                    format!("extra-bytes field '{}' has the name of a standard LAS dimension", f.name),
+                    format!(
+                        "extra-bytes field '{}' has the name of a standard LAS dimension",
+                        f.name
+                    ),
                 ));
             }
             if extra[..i].iter().any(|g| g.name == f.name) {
-                return Err(FormatError::invalid(&path, format!("extra-bytes field '{}' declared twice", f.name)));
+                return Err(FormatError::invalid(
+                    &path,
+                    format!("extra-bytes field '{}' declared twice", f.name),
+                ));
             }
         }
         let record_len = FORMAT6_LEN + extra.iter().map(|f| f.kind.size()).sum::<usize>();
@@ -302,7 +333,11 @@ impl LasWriter {
         if !extra.is_empty() && extra.len() != points.len() * k {
             return Err(FormatError::invalid(
                 &self.path,
-                format!("{} extra values for {} points of {k} extra-bytes fields", extra.len(), points.len()),
+                format!(
+                    "{} extra values for {} points of {k} extra-bytes fields",
+                    extra.len(),
+                    points.len()
+                ),
             ));
         }
         if self.writer.is_none() {

@@ -217,7 +217,10 @@ impl LasReader {
         };
         for (axis, s) in ["x", "y", "z"].iter().zip(info.scale) {
             if !(s.is_finite() && s != 0.0) {
-                return Err(FormatError::invalid(&path, format!("{axis} scale factor {s} is not usable")));
+                return Err(FormatError::invalid(
+                    &path,
+                    format!("{axis} scale factor {s} is not usable"),
+                ));
             }
         }
         let data = PointDataBuilder::new().for_header(reader.header()).build();
@@ -248,16 +251,18 @@ impl LasReader {
     }
     /// The CRS, or an error naming the file.
     pub fn crs(&self) -> Result<PointCrs> {
-        self.info
-            .crs
-            .clone()
-            .map_err(|e| FormatError::invalid(&self.path, e))
+        self.info.crs.clone().map_err(|e| FormatError::invalid(&self.path, e))
     }
 
     /// As [`LasReader::next_chunk`], also decoding the declared extra-bytes fields of each point
     /// into `extra` (one row of `info().extra_bytes.len()` values per point, as `f64`; NaN for
     /// fields of undocumented type or scaled/offset options this reader does not apply).
-    pub fn next_chunk_with_extra(&mut self, out: &mut Vec<LasRecord>, extra: &mut Vec<f64>, max: usize) -> Result<usize> {
+    pub fn next_chunk_with_extra(
+        &mut self,
+        out: &mut Vec<LasRecord>,
+        extra: &mut Vec<f64>,
+        max: usize,
+    ) -> Result<usize> {
         let n = self.next_chunk(out, max)?;
         extra.clear();
         let fields = &self.info.extra_bytes;
@@ -300,17 +305,14 @@ impl LasReader {
         if n == 0 {
             return Ok(0);
         }
-        let got = self
-            .reader
-            .fill_points(n, &mut self.data)
-            .map_err(|e| match e {
-                las::Error::Io(io) => FormatError::record(
-                    &self.path,
-                    self.read + 1,
-                    format!("cannot read points (truncated file?): {io}"),
-                ),
-                other => FormatError::record(&self.path, self.read + 1, format!("bad point record: {other}")),
-            })?;
+        let got = self.reader.fill_points(n, &mut self.data).map_err(|e| match e {
+            las::Error::Io(io) => FormatError::record(
+                &self.path,
+                self.read + 1,
+                format!("cannot read points (truncated file?): {io}"),
+            ),
+            other => FormatError::record(&self.path, self.read + 1, format!("bad point record: {other}")),
+        })?;
         if got == 0 {
             return Err(FormatError::invalid(
                 &self.path,

@@ -382,7 +382,11 @@ impl MeasurementWriter {
         if !self.binary && k > 0 && extra.len() != records.len() * k {
             return Err(FormatError::invalid(
                 &self.path,
-                format!("{} extra values for {} records of {k} extra columns", extra.len(), records.len()),
+                format!(
+                    "{} extra values for {} records of {k} extra columns",
+                    extra.len(),
+                    records.len()
+                ),
             ));
         }
         let path = &self.path;

@@ -186,7 +186,10 @@ impl AccuracySeries {
             return Err(format!("time {t} s is outside the accuracy file {t0}–{t1} s"));
         }
         let r = &self.records;
-        let i = r.partition_point(|x| x.time <= t).saturating_sub(1).min(r.len().saturating_sub(2));
+        let i = r
+            .partition_point(|x| x.time <= t)
+            .saturating_sub(1)
+            .min(r.len().saturating_sub(2));
         if r.len() == 1 {
             return Ok(r[0]);
         }

@@ -48,10 +48,17 @@ fn every_file_reads_as_laspy_reads_it() {
             let num = |k: usize| row[k].parse::<f64>().unwrap();
             // Both readers compute offset + scale · integer in f64; they may differ in the last bit.
             for (a, k) in p.xyz.iter().zip(2..5) {
-                assert!((a - num(k)).abs() <= 1e-9 * a.abs().max(1.0), "{file} point {i}: {a} vs {}", row[k]);
+                assert!(
+                    (a - num(k)).abs() <= 1e-9 * a.abs().max(1.0),
+                    "{file} point {i}: {a} vs {}",
+                    row[k]
+                );
             }
             let t = num(5);
-            assert!(t.is_nan() && p.gps_time.is_nan() || t == p.gps_time, "{file} point {i} time");
+            assert!(
+                t.is_nan() && p.gps_time.is_nan() || t == p.gps_time,
+                "{file} point {i} time"
+            );
             assert_eq!(p.intensity as f64, num(6), "{file} {i}");
             assert_eq!(p.return_number as f64, num(7), "{file} {i}");
             assert_eq!(p.number_of_returns as f64, num(8), "{file} {i}");

@@ -12,7 +12,11 @@ fn extra_bytes_flight_lines_and_scan_angles_round_trip() {
     let crs = Crs::Utm(UtmZone { zone: 11, north: true });
     let pts: Vec<LasPoint> = (0..10_000)
         .map(|i| LasPoint {
-            xyz: [320000.0 + i as f64 * 0.0137, 4181000.0 - i as f64 * 0.021, 2500.0 + (i % 97) as f64 * 0.31],
+            xyz: [
+                320000.0 + i as f64 * 0.0137,
+                4181000.0 - i as f64 * 0.021,
+                2500.0 + (i % 97) as f64 * 0.31,
+            ],
             gps_time: 400825.0 + i as f64 * 1e-5,
             scan_angle_deg: -30.0 + (i % 1000) as f64 * 0.06,
             intensity: (i * 7 % 65536) as u16,
@@ -20,7 +24,9 @@ fn extra_bytes_flight_lines_and_scan_angles_round_trip() {
             point_source_id: (i / 2500) as u16 + 100,
         })
         .collect();
-    let extra: Vec<f64> = (0..pts.len()).flat_map(|i| [i as f64 * 0.001 + 0.1, 1e3 + i as f64 / 3.0]).collect();
+    let extra: Vec<f64> = (0..pts.len())
+        .flat_map(|i| [i as f64 * 0.001 + 0.1, 1e3 + i as f64 / 3.0])
+        .collect();
     for ext in ["las", "laz"] {
         let path = dir.path().join(format!("x.{ext}"));
         let fields = vec![
@@ -66,7 +72,10 @@ fn bad_extra_fields_are_refused() {
     let crs = Crs::Ecef;
     let bad = [
         vec![ExtraField::new("scan_angle", ExtraType::F64, "")],
-        vec![ExtraField::new("a", ExtraType::F64, ""), ExtraField::new("a", ExtraType::F32, "")],
+        vec![
+            ExtraField::new("a", ExtraType::F64, ""),
+            ExtraField::new("a", ExtraType::F32, ""),
+        ],
         vec![ExtraField::new("", ExtraType::F64, "")],
         vec![ExtraField::new(&"n".repeat(33), ExtraType::F64, "")],
     ];
@@ -79,6 +88,9 @@ fn bad_extra_fields_are_refused() {
         vec![ExtraField::new("a", ExtraType::F64, "")],
     )
     .unwrap();
-    let e = w.write_with_extra(&[LasPoint::default(); 2], &[1.0]).unwrap_err().to_string();
+    let e = w
+        .write_with_extra(&[LasPoint::default(); 2], &[1.0])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("1 extra values for 2 points"), "{e}");
 }

@@ -33,8 +33,8 @@
 //! from the original.
 use crate::error::ModelError;
 use crate::frames::{Body, Ecef, Scanner, Vector};
-use crate::geodesy::r_gw_trig;
 use crate::geodesy::geodetic_to_ecef_trig;
+use crate::geodesy::r_gw_trig;
 use crate::georef::Georeferencer;
 use crate::rotation::ry;
 use crate::trajectory::{Pose, Trajectory};
@@ -162,7 +162,7 @@ mod tests {
                 height: rng.random_range(100.0..7000.0),
                 roll: rng.random_range(-0.2..0.2),
                 pitch: rng.random_range(-0.2..0.2),
-                heading: rng.random_range(-3.14..3.14),
+                heading: rng.random_range(-core::f64::consts::PI..core::f64::consts::PI),
             })
             .collect();
         Trajectory::new(samples).unwrap()
@@ -207,7 +207,10 @@ mod tests {
         }
         // The brief asks for 0.1 mm; double precision at 6 km from ECEF coordinates of 6400 km
         // leaves about 1e-9 m of rounding per operation, so 1e-6 m is generous and still 100x tighter.
-        assert!(worst_range < 1e-6, "worst range/angle/out-of-plane error {worst_range} m");
+        assert!(
+            worst_range < 1e-6,
+            "worst range/angle/out-of-plane error {worst_range} m"
+        );
         assert!(worst_point < 1e-6, "worst re-georeferenced point error {worst_point} m");
     }
 

@@ -40,7 +40,10 @@ fn las_files_are_described_as_their_sources_state() {
     assert_eq!(v["crs"]["horizontal_unit"], "US survey foot");
     // README: LAS 1.4, point format 6, 1,000 points.
     let v = info("tests/data/las/test1_4.las");
-    assert_eq!((v["version"].as_str(), v["point_format"].as_u64(), v["points"].as_u64()), (Some("1.4"), Some(6), Some(1000)));
+    assert_eq!(
+        (v["version"].as_str(), v["point_format"].as_u64(), v["points"].as_u64()),
+        (Some("1.4"), Some(6), Some(1000))
+    );
     // README: 5,658 points, LAS 1.1, adjusted GPS time, point sources 9077–9081, UTM 32.
     let v = info("tests/data/las/32-1-472-150-76.laz");
     assert_eq!(v["kind"], "LAZ");
@@ -52,13 +55,27 @@ fn las_files_are_described_as_their_sources_state() {
     // README: 1,325 points, LAS 1.2 format 3, UTM 11N, one flight line, returns 1–6, scan −30…29,
     // times within the SBET's second 400825–400826.
     let v = info("tests/data/leeward/points.las");
-    assert_eq!((v["version"].as_str(), v["point_format"].as_u64(), v["points"].as_u64()), (Some("1.2"), Some(3), Some(1325)));
+    assert_eq!(
+        (v["version"].as_str(), v["point_format"].as_u64(), v["points"].as_u64()),
+        (Some("1.2"), Some(3), Some(1325))
+    );
     assert_eq!(v["crs"]["epsg"], 32611);
     assert_eq!(strips(&v).len(), 1);
-    let returns: Vec<u64> = v["returns"].as_array().unwrap().iter().map(|r| r["return_number"].as_u64().unwrap()).collect();
+    let returns: Vec<u64> = v["returns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["return_number"].as_u64().unwrap())
+        .collect();
     assert_eq!(returns, vec![1, 2, 3, 4, 5, 6]);
-    assert_eq!((v["scan_angle_deg"]["min"].as_f64(), v["scan_angle_deg"]["max"].as_f64()), (Some(-30.0), Some(29.0)));
-    let (t0, t1) = (v["gps_time"]["first"].as_f64().unwrap(), v["gps_time"]["last"].as_f64().unwrap());
+    assert_eq!(
+        (v["scan_angle_deg"]["min"].as_f64(), v["scan_angle_deg"]["max"].as_f64()),
+        (Some(-30.0), Some(29.0))
+    );
+    let (t0, t1) = (
+        v["gps_time"]["first"].as_f64().unwrap(),
+        v["gps_time"]["last"].as_f64().unwrap(),
+    );
     assert!(t0 >= 400825.0 && t1 <= 400826.0);
     let v = info("tests/data/leeward/points_ecef.las");
     assert_eq!(v["crs"]["epsg"], 4978);
@@ -87,7 +104,11 @@ fn trajectories_measurements_and_systems_are_described() {
     // A measurement CSV and a trajectory CSV with a gap.
     let dir = tempfile::tempdir().unwrap();
     let m = dir.path().join("m.csv");
-    std::fs::write(&m, "time,range,scan_angle,strip\n1.0,100.0,-5.0,3\n2.0,120.0,5.0,4\n2.5,130.0,6.0,4\n").unwrap();
+    std::fs::write(
+        &m,
+        "time,range,scan_angle,strip\n1.0,100.0,-5.0,3\n2.0,120.0,5.0,4\n2.5,130.0,6.0,4\n",
+    )
+    .unwrap();
     let v = info(m.to_str().unwrap());
     assert_eq!(v["records"], 3);
     assert_eq!(v["range_m"], serde_json::json!([100.0, 130.0]));
@@ -116,7 +137,11 @@ fn bad_and_unknown_files_are_errors() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("x.xyz");
     std::fs::write(&f, "1 2 3").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_alscal")).arg("info").arg(&f).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_alscal"))
+        .arg("info")
+        .arg(&f)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown file type"));
 }

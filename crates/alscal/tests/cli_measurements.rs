@@ -70,7 +70,10 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 }
 
 fn col(header: &[String], name: &str) -> usize {
-    header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
 }
 
 #[test]
@@ -130,7 +133,13 @@ fn leeward_round_trip_moves_each_point_by_its_out_of_plane_residual() {
         &[],
     ));
     let back = dir.path().join("back.csv");
-    ok(georef(&m, &d.join("sbet.out"), &d.join("system.toml"), &back, "utm:11n"));
+    ok(georef(
+        &m,
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &back,
+        "utm:11n",
+    ));
     let (hm, rm) = read_csv(&m);
     let (hb, rb) = read_csv(&back);
     let mut las = alscal_formats::las_read::LasReader::open(d.join("points.las")).unwrap();
@@ -302,7 +311,10 @@ fn bad_inputs_are_clear_errors() {
     );
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("mvk-thin.las: point 1:") && e.contains("outside the trajectory"), "{e}");
+    assert!(
+        e.contains("mvk-thin.las: point 1:") && e.contains("outside the trajectory"),
+        "{e}"
+    );
     assert!(!out.exists());
     // Unsupported output extension.
     let o = measurements(

@@ -351,7 +351,11 @@ fn human(v: &Value, depth: usize) -> String {
                         for e in a {
                             let line: Vec<String> = e
                                 .as_object()
-                                .map(|o| o.iter().map(|(k, v)| format!("{} {}", k.replace('_', " "), scalar(v))).collect())
+                                .map(|o| {
+                                    o.iter()
+                                        .map(|(k, v)| format!("{} {}", k.replace('_', " "), scalar(v)))
+                                        .collect()
+                                })
                                 .unwrap_or_else(|| vec![scalar(e)]);
                             s.push_str(&format!("{pad}  - {}\n", line.join(", ")));
                         }

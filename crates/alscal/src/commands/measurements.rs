@@ -112,7 +112,11 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
     } else if binary {
         Sink::Meas(MeasurementWriter::create(&a.output, Columns::ALL)?)
     } else {
-        Sink::Meas(MeasurementWriter::create_with_extra(&a.output, Columns::ALL, &["out_of_plane"])?)
+        Sink::Meas(MeasurementWriter::create_with_extra(
+            &a.output,
+            Columns::ALL,
+            &["out_of_plane"],
+        )?)
     };
     let mut out_crs = None;
     let mut ecef: Vec<[f64; 3]> = vec![[0.0; 3]; CHUNK];
@@ -223,7 +227,9 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
     let count = match sink {
         Sink::Meas(w) => w.finish().with_context(|| a.output.display().to_string())?,
         Sink::Las(Some(w), ..) => w.finish()?,
-        Sink::Las(None, ..) => LasWriter::create(&a.output, CrsRequest::Utm(None).resolve(&Geodetic::default().to_ecef()))?.finish()?,
+        Sink::Las(None, ..) => {
+            LasWriter::create(&a.output, CrsRequest::Utm(None).resolve(&Geodetic::default().to_ecef()))?.finish()?
+        }
     };
     if !a.quiet {
         if count == 0 {
