@@ -204,14 +204,19 @@ impl CalibrationDesign {
     /// the east, east across them), one strip north at twice the height, and as patches flat
     /// ground tiles and gable-roof faces sloping 30° towards the four compass points, spread across
     /// the swath (after the usual practice: several strips in both directions, two altitudes,
-    /// sloped roofs; MODEL.md section 7).
+    /// sloped roofs; MODEL.md section 7). The strips are sampled at 1 kHz and 10 scan lines/s
+    /// whatever `strip`'s rates.
     pub fn standard(strip: &NominalStrip) -> Self {
         let swath = 2.0 * strip.flying_height * (0.5 * strip.fov.to_radians()).tan();
         let half = 0.5 * swath;
         let length = strip.length.max(2.0 * swath).min(4000.0);
+        // Pulses are thinned to 1 kHz at 10 lines/s: a calibration uses a few hundred
+        // observations per patch, not every pulse.
         let base = NominalStrip {
             length,
             cross_offset: 0.0,
+            pulse_rate: STANDARD_PULSE_RATE,
+            scan_rate: STANDARD_SCAN_RATE,
             ..*strip
         };
         let strips = vec![
@@ -607,6 +612,11 @@ pub struct CorrelationReport {
     scaled: DMatrix<f64>,
 }
 
+/// Pulse rate of the standard design's strips, Hz.
+pub const STANDARD_PULSE_RATE: f64 = 1000.0;
+/// Scan rate of the standard design's strips, lines/s.
+pub const STANDARD_SCAN_RATE: f64 = 10.0;
+
 const NUMERICAL_CONDITION_LIMIT: f64 = 1e10;
 const DEPENDENCY_EIGENVALUE: f64 = 1e-8;
 
@@ -746,8 +756,9 @@ pub fn analyse_design(
             selected.push(k);
             continue;
         }
-        // Why not: the null direction, or the most correlated selected parameter.
-        let null = s.null_directions(1e-10);
+        // Why not: the null direction of a singular set, or the most correlated selected parameter.
+        let singular = s.condition().is_none_or(|c| c > 1e12);
+        let null = if singular { s.null_directions(1e-10) } else { Vec::new() };
         let (partner, corr) = if let Some((_, v)) = null.first() {
             let p = (0..kk)
                 .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
@@ -762,19 +773,18 @@ pub fn analyse_design(
             });
             (p, p.and_then(|a| s.correlation(kk, a)))
         };
-        let ratio_k = ratios[kk];
+        let ratio_k = if singular { f64::INFINITY } else { ratios[kk] };
         let sensitivity_mm = c.sensitivity * 1000.0;
         let reason = match (partner, corr) {
             (Some(a), corr) if corr.is_none_or(|r| r.abs() > 0.9) => {
                 let pa = &cands[trial[a]];
                 let what = match corr {
-                    Some(r) => format!("correlation {r:.4}"),
-                    None => "exactly dependent in this design".to_string(),
+                    Some(r) => format!("correlation {r:.4}, σ would be {ratio_k:.2} × its typical size"),
+                    None => "they are dependent in this design".to_string(),
                 };
                 format!(
-                    "not separable from {} in this design ({what}; σ would be {:.2} × its typical size): {}",
+                    "not separable from {} in this design ({what}): {}",
                     pa.name,
-                    ratio_k.min(1e9),
                     advice(c.representative, pa.representative)
                 )
             }

@@ -35,6 +35,10 @@ enum Command {
     Info(commands::info::InfoArgs),
     /// Recover range and scan angle from LAS/LAZ points, a trajectory and a system file (the inverse of georef).
     Measurements(commands::measurements::MeasurementsArgs),
+    /// Which errors matter (displacement per parameter) and which a calibration can estimate.
+    Sensitivity(commands::sensitivity::SensitivityArgs),
+    /// Simulate a survey (flight, scanner, terrain, buildings, every error) with its ground truth.
+    Simulate(commands::simulate::SimulateArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +48,8 @@ fn main() -> ExitCode {
         Command::Georef(a) => commands::georef::run(a),
         Command::Measurements(a) => commands::measurements::run(a),
         Command::Info(a) => commands::info::run(a),
+        Command::Sensitivity(a) => commands::sensitivity::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,3 +3,5 @@ pub mod demo;
 pub mod georef;
 pub mod info;
 pub mod measurements;
+pub mod sensitivity;
+pub mod simulate;
