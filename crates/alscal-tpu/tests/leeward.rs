@@ -17,8 +17,9 @@
 //! - lever arm x, y, z: the body axes (σ 0.02 m).
 //!
 //! The measurements (range, scan angle) are recovered from the LAS points by reverse
-//! georeferencing (`alscal_model::inverse`) with the realdata mapping of leeward's config
-//! (tests/data/leeward/system.toml).
+//! georeferencing (`alscal_model::inverse`), with the mounting fitted to the points
+//! (tests/data/leeward/system_fitted.toml, docs/leeward.md) and with the direct mapping of
+//! leeward's config (tests/data/leeward/system.toml).
 use alscal_formats::las_read::{LasReader, LasRecord};
 use alscal_formats::system::read_system;
 use alscal_formats::trajectory::read_trajectory;
@@ -128,9 +129,9 @@ struct Case {
     trajectory: Trajectory,
 }
 
-fn load() -> Case {
+fn load(system_file: &str) -> Case {
     let trajectory = read_trajectory(data("sbet.out")).unwrap();
-    let system = read_system(data("system.toml")).unwrap();
+    let system = read_system(data(system_file)).unwrap();
     let mut reader = LasReader::open(data("points.las")).unwrap();
     let crs = reader.crs().unwrap();
     let mut pts: Vec<LasRecord> = Vec::new();
@@ -184,9 +185,20 @@ fn mean_h_v(covs: impl Iterator<Item = Matrix3<f64>>) -> (f64, f64) {
     (h / n, v / n)
 }
 
+/// With the mounting fitted to the points (`system_fitted.toml`: the recovered measurements
+/// reproduce the LAS points to 0.34 m RMS) and with the direct mapping of leeward's config
+/// (`system.toml`: the points the model can produce lie up to 625 m off the LAS points, on the
+/// config's scan plane), the same conclusions hold.
 #[test]
 fn leeward_flight_uncertainty_and_the_model_differences_with_leeward() {
-    let case = load();
+    for system_file in ["system_fitted.toml", "system.toml"] {
+        println!("== {system_file}");
+        compare(system_file);
+    }
+}
+
+fn compare(system_file: &str) {
+    let case = load(system_file);
     let model = UncertaintyModel::read(&data("uncertainty.toml")).unwrap();
     let prop = Propagator::new(&case.system, model.clone());
     let mut cursor = Cursor::default();
