@@ -78,6 +78,58 @@ fn leeward_las_gives_per_point_sigmas_summary_report_and_monte_carlo() {
     assert!(page.contains("<svg") && page.contains("Monte Carlo") && !page.contains("<script"));
 }
 
+/// LAS output: the σ as f32 extra bytes equal the CSV's, points in UTM with their GPS times.
+#[test]
+fn las_output_carries_the_sigmas_as_extra_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = |out: &Path| {
+        run(&[
+            "--las".as_ref(),
+            leeward("points.las").as_os_str(),
+            "--trajectory".as_ref(),
+            leeward("sbet.out").as_os_str(),
+            "--system".as_ref(),
+            leeward("system_fitted.toml").as_os_str(),
+            "--uncertainty".as_ref(),
+            leeward("uncertainty.toml").as_os_str(),
+            "--output".as_ref(),
+            out.as_os_str(),
+        ])
+    };
+    let (csv, laz) = (dir.path().join("t.csv"), dir.path().join("t.laz"));
+    assert!(base(&csv).status.success());
+    let o = base(&laz);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (h, r) = rows(&csv);
+    let mut reader = las::Reader::from_path(&laz).unwrap();
+    let names: Vec<String> = reader
+        .header()
+        .vlrs()
+        .iter()
+        .filter(|v| v.record_id == 4)
+        .flat_map(|v| v.data.chunks(192).map(|d| String::from_utf8_lossy(&d[4..36]).trim_end_matches('\0').to_string()))
+        .collect();
+    assert_eq!(
+        names,
+        ["sigma_east", "sigma_north", "sigma_up", "sigma_horizontal", "sigma_vertical", "horizontal_95", "vertical_95", "incidence"]
+    );
+    let data = reader.read_all().unwrap();
+    let pts: Vec<las::Point> = data.points().map(|p| p.unwrap()).collect();
+    assert_eq!(pts.len(), r.len());
+    for (p, row) in pts.iter().zip(&r) {
+        let f = |k: usize| f32::from_le_bytes(p.extra_bytes[4 * k..4 * k + 4].try_into().unwrap()) as f64;
+        for (k, name) in ["sigma_east", "sigma_north", "sigma_up", "sigma_horizontal", "sigma_vertical", "horizontal_95", "vertical_95", "incidence"].iter().enumerate() {
+            let c: f64 = row[col(&h, name)].parse().unwrap();
+            // CSV rounds to 1e-5 m (1e-3 deg), f32 to 6e-8 relative.
+            assert!((f(k) - c).abs() < 1e-3, "{name}: {} vs {c}", f(k));
+        }
+        assert!((p.gps_time.unwrap() - row[col(&h, "time")].parse::<f64>().unwrap()).abs() < 1e-5);
+        assert_eq!(p.point_source_id, 36);
+        // UTM zone 11 north (the first point's): leeward's points are near (320 km, 4181 km).
+        assert!((p.x - 320_000.0).abs() < 5_000.0 && (p.y - 4_181_000.0).abs() < 5_000.0, "{} {}", p.x, p.y);
+    }
+}
+
 struct Synthetic {
     dir: tempfile::TempDir,
 }
@@ -220,7 +272,7 @@ fn bad_inputs_fail_cleanly_without_output() {
     let o = s.tpu("[sources]\ncalibration = \"nope.json\"\n", "x.csv", &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("nope.json"), "{err}");
-    // The output must be CSV.
-    let o = s.tpu("", "x.las", &[]);
+    // The output must be CSV or LAS/LAZ.
+    let o = s.tpu("", "x.txt", &[]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains(".csv"));
 }

@@ -6,7 +6,8 @@
 //! propagation on a sample of pulses.
 
 use alscal_formats::atomic::{write_atomic, AtomicFile};
-use alscal_formats::crs::PointCrs;
+use alscal_formats::crs::{Crs, CrsRequest, PointCrs};
+use alscal_formats::las::{ExtraField, ExtraType, LasPoint, LasWriter};
 use alscal_formats::gpstime::{convert, TimeScale};
 use alscal_formats::las_read::{LasReader, LasRecord};
 use alscal_formats::measurements::{MeasurementReader, MeasurementRecord};
@@ -54,9 +55,11 @@ pub struct TpuArgs {
     /// footprint (beam divergence in mrad, normals), optional SMRMSG and calibration.json.
     #[arg(long, value_name = "FILE")]
     pub uncertainty: PathBuf,
-    /// Per-point output, CSV: time (s), latitude, longitude (deg), height (m, ellipsoidal),
+    /// Per-point output. .csv: time (s), latitude, longitude (deg), height (m, ellipsoidal),
     /// sigma_east, sigma_north, sigma_up, sigma_horizontal, sigma_vertical (1-sigma, m),
     /// horizontal_95, vertical_95 (m), cov_en, cov_eu, cov_nu (m²), incidence (deg), strip.
+    /// .las/.laz: LAS 1.4 point format 6 in the UTM zone of the first point, with the same σ,
+    /// 95 % values and incidence as f32 extra bytes (incidence NaN without a normal).
     #[arg(long, value_name = "FILE")]
     pub output: PathBuf,
     /// Per-strip summary (JSON). Default: the output with extension .summary.json.
@@ -105,6 +108,8 @@ struct Chunk {
     measurements: Vec<Measurement>,
     strips: Vec<u16>,
     points: Vec<Vector3<f64>>,
+    /// Per pulse: GPS time as in the input, intensity, return number (for LAS output).
+    attributes: Vec<(f64, u16, u8)>,
 }
 
 impl Input {
@@ -125,11 +130,14 @@ impl Input {
         c.measurements.clear();
         c.strips.clear();
         c.points.clear();
+        c.attributes.clear();
         match self {
             Input::Measurements(r) => {
                 let n = r.next_chunk(&mut c.records, max)?;
                 c.measurements.extend(c.records[..n].iter().map(|x| x.measurement()));
                 c.strips.extend(c.records[..n].iter().map(|x| x.strip));
+                c.attributes
+                    .extend(c.records[..n].iter().map(|x| (x.time, x.intensity, x.return_number)));
                 Ok(n)
             }
             Input::Las {
@@ -171,6 +179,8 @@ impl Input {
                     c.points.push(p);
                 }
                 c.strips.extend(c.las[..n].iter().map(|p| p.point_source_id));
+                c.attributes
+                    .extend(c.las[..n].iter().map(|p| (p.gps_time, p.intensity, p.return_number)));
                 Ok(n)
             }
         }
@@ -211,22 +221,73 @@ fn format_row(s: &mut String, m: &Measurement, t: &PointTpu, strip: u16) {
     );
 }
 
+/// The LAS extra-bytes fields (f32), in order.
+const LAS_FIELDS: [(&str, &str); 8] = [
+    ("sigma_east", "1-sigma east, m"),
+    ("sigma_north", "1-sigma north, m"),
+    ("sigma_up", "1-sigma up, m"),
+    ("sigma_horizontal", "1-sigma horizontal, m"),
+    ("sigma_vertical", "1-sigma vertical, m"),
+    ("horizontal_95", "95 % horizontal (NSSDA), m"),
+    ("vertical_95", "95 % vertical, m"),
+    ("incidence", "incidence angle, deg"),
+];
+
+/// Writes one chunk as LAS points (UTM of the writer) with the σ as extra bytes.
+fn write_las_chunk(
+    writer: &mut LasWriter,
+    crs: &Crs,
+    tpus: &[PointTpu],
+    chunk: &Chunk,
+    points: &mut Vec<LasPoint>,
+    extra: &mut Vec<f64>,
+) -> Result<()> {
+    tpus.par_iter()
+        .zip(chunk.measurements.par_iter())
+        .zip(chunk.attributes.par_iter())
+        .zip(chunk.strips.par_iter())
+        .map(|(((t, m), (time, intensity, ret)), strip)| LasPoint {
+            xyz: crs.coordinates(&t.point),
+            gps_time: *time,
+            scan_angle_deg: m.scan_angle.to_degrees(),
+            intensity: *intensity,
+            return_number: *ret,
+            point_source_id: *strip,
+        })
+        .collect_into_vec(points);
+    extra.clear();
+    for t in tpus {
+        extra.extend_from_slice(&[
+            t.sigma_east(),
+            t.sigma_north(),
+            t.sigma_up(),
+            t.sigma_horizontal(),
+            t.sigma_vertical(),
+            t.horizontal_95(),
+            t.vertical_95(),
+            t.incidence.to_degrees(),
+        ]);
+    }
+    writer.write_with_extra(points, extra)?;
+    Ok(())
+}
+
 const CSV_HEADER: &str = "time,latitude,longitude,height,sigma_east,sigma_north,sigma_up,sigma_horizontal,sigma_vertical,horizontal_95,vertical_95,cov_en,cov_eu,cov_nu,incidence,strip";
 const MAP_MAX: usize = 20_000;
 
 /// Runs the command.
 pub fn run(a: TpuArgs) -> Result<()> {
-    if !a
+    let ext = a
         .output
         .extension()
-        .map(|e| e.eq_ignore_ascii_case("csv"))
-        .unwrap_or(false)
-    {
-        bail!(
-            "{}: the per-point output must be .csv (LAS extra-bytes output is not available yet)",
-            a.output.display()
-        );
-    }
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    let las_out = match ext.as_str() {
+        "csv" => false,
+        "las" | "laz" => true,
+        _ => bail!("{}: the per-point output must end in .csv, .las or .laz", a.output.display()),
+    };
     if a.chunk == 0 {
         bail!("--chunk must be at least 1");
     }
@@ -295,9 +356,14 @@ pub fn run(a: TpuArgs) -> Result<()> {
     };
     let prop = Propagator::new(&system, model.clone());
 
-    let mut csv = AtomicFile::create(&a.output)?;
-    let mut w = std::io::BufWriter::with_capacity(1 << 20, csv.file());
-    writeln!(w, "{CSV_HEADER}").with_context(|| a.output.display().to_string())?;
+    let mut csv = if las_out { None } else { Some(AtomicFile::create(&a.output)?) };
+    let mut w = csv.as_mut().map(|f| std::io::BufWriter::with_capacity(1 << 20, f.file()));
+    if let Some(w) = w.as_mut() {
+        writeln!(w, "{CSV_HEADER}").with_context(|| a.output.display().to_string())?;
+    }
+    let mut las: Option<(LasWriter, Crs)> = None;
+    let mut las_points: Vec<LasPoint> = Vec::new();
+    let mut las_extra: Vec<f64> = Vec::new();
     let pb = crate::progress::bar(total, "tpu", a.quiet);
     let mut chunk = Chunk::default();
     let mut tpus: Vec<PointTpu> = Vec::new();
@@ -367,21 +433,34 @@ pub fn run(a: TpuArgs) -> Result<()> {
             }
         }
 
-        // Rows, formatted in parallel and written in order.
-        let blocks: Vec<String> = tpus
-            .par_chunks(8192)
-            .zip(chunk.measurements.par_chunks(8192))
-            .zip(chunk.strips.par_chunks(8192))
-            .map(|((t, m), s)| {
-                let mut out = String::with_capacity(t.len() * 160);
-                for ((t, m), s) in t.iter().zip(m).zip(s) {
-                    format_row(&mut out, m, t, *s);
-                }
-                out
-            })
-            .collect();
-        for b in &blocks {
-            w.write_all(b.as_bytes()).with_context(|| a.output.display().to_string())?;
+        if let Some(w) = w.as_mut() {
+            // Rows, formatted in parallel and written in order.
+            let blocks: Vec<String> = tpus
+                .par_chunks(8192)
+                .zip(chunk.measurements.par_chunks(8192))
+                .zip(chunk.strips.par_chunks(8192))
+                .map(|((t, m), s)| {
+                    let mut out = String::with_capacity(t.len() * 160);
+                    for ((t, m), s) in t.iter().zip(m).zip(s) {
+                        format_row(&mut out, m, t, *s);
+                    }
+                    out
+                })
+                .collect();
+            for b in &blocks {
+                w.write_all(b.as_bytes()).with_context(|| a.output.display().to_string())?;
+            }
+        } else {
+            if las.is_none() {
+                let crs = CrsRequest::Utm(None).resolve(&tpus[0].point);
+                let fields = LAS_FIELDS
+                    .iter()
+                    .map(|(n, d)| ExtraField::new(n, ExtraType::F32, d))
+                    .collect();
+                las = Some((LasWriter::create_with(&a.output, crs.into(), fields)?, crs));
+            }
+            let (writer, crs) = las.as_mut().expect("created above");
+            write_las_chunk(writer, crs, &tpus, &chunk, &mut las_points, &mut las_extra)?;
         }
         for (i, (t, s)) in tpus.iter().zip(&chunk.strips).enumerate() {
             acc.add(*s, t);
@@ -407,9 +486,22 @@ pub fn run(a: TpuArgs) -> Result<()> {
         pb.set_position(done);
     }
     pb.finish_and_clear();
-    w.flush().with_context(|| a.output.display().to_string())?;
+    if let Some(mut w) = w.take() {
+        w.flush().with_context(|| a.output.display().to_string())?;
+    }
     drop(w);
-    csv.commit()?;
+    if let Some(c) = csv {
+        c.commit()?;
+    }
+    match las {
+        Some((l, _)) => {
+            l.finish()?;
+        }
+        None if las_out => {
+            LasWriter::create(&a.output, CrsRequest::Utm(None).resolve(&Geodetic::default().to_ecef()))?.finish()?;
+        }
+        None => {}
+    }
 
     let (strips, all) = acc.summaries();
     let worst_mc = mc_rows
