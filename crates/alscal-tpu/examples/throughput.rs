@@ -86,11 +86,13 @@ fn main() {
     let (system, trajectory, measurements, model) = setup();
     let prop = Propagator::new(&system, model);
     let mut out = Vec::new();
-    prop.batch(&trajectory, &measurements, None, SurfaceNormal::Vertical, &mut out).unwrap();
+    prop.batch(&trajectory, &measurements, None, SurfaceNormal::Vertical, &mut out)
+        .unwrap();
     let reps = 5;
     let (c0, t0) = (cpu_seconds(), std::time::Instant::now());
     for _ in 0..reps {
-        prop.batch(&trajectory, &measurements, None, SurfaceNormal::Vertical, &mut out).unwrap();
+        prop.batch(&trajectory, &measurements, None, SurfaceNormal::Vertical, &mut out)
+            .unwrap();
     }
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
     let n = (reps * measurements.len()) as f64;

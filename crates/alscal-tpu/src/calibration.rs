@@ -135,14 +135,18 @@ impl CalibrationCovariance {
         }
         let to_matrix = |rows: &Vec<Vec<f64>>, what: &str| -> Result<DMatrix<f64>, TpuError> {
             if rows.len() != n || rows.iter().any(|r| r.len() != n) {
-                return Err(bad(format!("`{what}` must be {n}×{n} (one row and column per estimate)")));
+                return Err(bad(format!(
+                    "`{what}` must be {n}×{n} (one row and column per estimate)"
+                )));
             }
             Ok(DMatrix::from_fn(n, n, |i, j| rows[i][j]))
         };
         let need_sigma = |i: usize| -> Result<f64, TpuError> {
             match sigmas[i] {
                 Some(s) if s.is_finite() && s >= 0.0 => Ok(s),
-                Some(s) => Err(bad(format!("estimates[{i}]: sigma {s} must be finite and not negative"))),
+                Some(s) => Err(bad(format!(
+                    "estimates[{i}]: sigma {s} must be finite and not negative"
+                ))),
                 None => Err(bad(format!("estimates[{i}]: `sigma` is needed without a `covariance`"))),
             }
         };

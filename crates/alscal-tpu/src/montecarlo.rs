@@ -104,14 +104,17 @@ pub fn monte_carlo(
         SurfaceNormal::Vertical => Some(up),
         SurfaceNormal::Given(v) => Some(v.normalize()),
     };
-    let p1 = u.cross(&if u.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).normalize();
+    let p1 = u
+        .cross(&if u.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() })
+        .normalize();
     let p2 = u.cross(&p1);
     let fp = model.footprint;
     let q = fp.beam_divergence / 4.0;
     let mut hint = 0;
     let (s_gnss, s_ins) = model.trajectory_sigmas(t0, &mut hint);
     let deg = 180.0 / core::f64::consts::PI;
-    let scan_sigma_deg = (model.scan_angle * model.scan_angle + if fp.in_scan_angle { q * q } else { 0.0 }).sqrt() * deg;
+    let scan_sigma_deg =
+        (model.scan_angle * model.scan_angle + if fp.in_scan_angle { q * q } else { 0.0 }).sqrt() * deg;
 
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut z = || -> f64 { rng.sample(StandardNormal) };
@@ -119,7 +122,10 @@ pub fn monte_carlo(
     for _ in 0..samples {
         let mut sys = system.clone();
         let e = &mut sys.errors;
-        for (k, p) in [Param::GnssBiasN, Param::GnssBiasE, Param::GnssBiasD].into_iter().enumerate() {
+        for (k, p) in [Param::GnssBiasN, Param::GnssBiasE, Param::GnssBiasD]
+            .into_iter()
+            .enumerate()
+        {
             e[p] += s_gnss[k] * z();
         }
         // Footprint: the distance along an offset ray to the surface plane through the nominal point.
@@ -158,14 +164,21 @@ pub fn monte_carlo(
         let geo = Georeferencer::new(&sys);
         let mut pose = trajectory.interpolate(m.time + geo.time_offset)?;
         let a = RollPitchYaw::from_matrix(&pose.attitude.m);
-        let noisy = RollPitchYaw::new(a.roll + s_ins[0] * z(), a.pitch + s_ins[1] * z(), a.yaw + s_ins[2] * z());
+        let noisy = RollPitchYaw::new(
+            a.roll + s_ins[0] * z(),
+            a.pitch + s_ins[1] * z(),
+            a.yaw + s_ins[2] * z(),
+        );
         pose.attitude = Rotation::from_matrix(noisy.matrix());
         let p = geo.point_at_pose(&pose, m.range, m.scan_angle).v;
         d.push(r_enu * (p - p0));
     }
     let nf = d.len() as f64;
     let mean = d.iter().fold(Vector3::zeros(), |a, b| a + b) / nf;
-    let empirical = d.iter().fold(Matrix3::zeros(), |a, b| a + (b - mean) * (b - mean).transpose()) / (nf - 1.0);
+    let empirical = d
+        .iter()
+        .fold(Matrix3::zeros(), |a, b| a + (b - mean) * (b - mean).transpose())
+        / (nf - 1.0);
     Ok(McComparison {
         propagated: tpu.covariance,
         empirical,
@@ -270,7 +283,10 @@ mod tests {
                 McComparison::correlations(&c.propagated),
             );
             for k in 0..3 {
-                assert!((re[k] - rp[k]).abs() < 0.07, "case {case}: correlations {re:?} vs {rp:?}");
+                assert!(
+                    (re[k] - rp[k]).abs() < 0.07,
+                    "case {case}: correlations {re:?} vs {rp:?}"
+                );
             }
             // The sample mean is within 4 standard errors of the nominal point (no bias at first order).
             for k in 0..3 {

@@ -59,7 +59,7 @@ pub fn plane_normal(scatter: &Matrix3<f64>) -> Option<Vector3<f64>> {
     let mut idx = [0usize, 1, 2];
     idx.sort_by(|a, b| eig.eigenvalues[*a].total_cmp(&eig.eigenvalues[*b]));
     let (l_mid, l_max) = (eig.eigenvalues[idx[1]], eig.eigenvalues[idx[2]]);
-    if !(l_max > 0.0) || l_mid < 1e-6 * l_max {
+    if l_max.is_nan() || l_max <= 0.0 || l_mid < 1e-6 * l_max {
         return None;
     }
     let n = eig.eigenvectors.column(idx[0]).into_owned();

@@ -210,7 +210,11 @@ impl Propagator {
         let e_r = r_ng.column(0).into_owned();
         let hn = e_r.x.hypot(e_r.y);
         // At pitch ±90° the heading is undefined; any horizontal axis is then as good.
-        let (ch, sh) = if hn > 1e-12 { (e_r.x / hn, e_r.y / hn) } else { (1.0, 0.0) };
+        let (ch, sh) = if hn > 1e-12 {
+            (e_r.x / hn, e_r.y / hn)
+        } else {
+            (1.0, 0.0)
+        };
         let a_r = m.column(0).into_owned(); // A R_NG x̂ = M x̂
         let a_p = a * Vector3::new(-sh, ch, 0.0);
         let a_h = a.column(2).into_owned();
@@ -298,7 +302,11 @@ impl Propagator {
             Some(n) => {
                 let c = beam.dot(&n).abs().min(1.0);
                 if self.quarter_divergence > 0.0 {
-                    let tan = if c > 0.0 { ((1.0 - c * c).sqrt() / c).min(self.tan_max) } else { self.tan_max };
+                    let tan = if c > 0.0 {
+                        ((1.0 - c * c).sqrt() / c).min(self.tan_max)
+                    } else {
+                        self.tan_max
+                    };
                     let sf = geo.range(range) * self.quarter_divergence * tan;
                     range_var += sf * sf;
                 }
@@ -430,7 +438,9 @@ impl Propagator {
                 for (j, (slot, m)) in o.iter_mut().zip(ms).enumerate() {
                     let i = b * BLOCK + j;
                     let normal = normals.map(|n| n[i]).unwrap_or(default_normal);
-                    *slot = self.measurement(trajectory, m, normal, &mut cursor).map_err(|e| (i, e))?;
+                    *slot = self
+                        .measurement(trajectory, m, normal, &mut cursor)
+                        .map_err(|e| (i, e))?;
                 }
                 Ok(())
             })
@@ -527,7 +537,8 @@ pub(crate) mod tests {
                     let mut a = [rpy.roll, rpy.pitch, rpy.yaw];
                     a[k] += d;
                     let mut p = pose;
-                    p.attitude = alscal_model::frames::Rotation::from_matrix(RollPitchYaw::new(a[0], a[1], a[2]).matrix());
+                    p.attitude =
+                        alscal_model::frames::Rotation::from_matrix(RollPitchYaw::new(a[0], a[1], a[2]).matrix());
                     geo.point_at_pose(&p, m.range, m.scan_angle).v
                 };
                 let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
@@ -602,12 +613,21 @@ pub(crate) mod tests {
         let enu_to_ecef = alscal_model::geodesy::r_ecef_enu(g.lat, g.lon).m.transpose();
         let n_enu = Vector3::new(30f64.to_radians().sin(), 0.0, 30f64.to_radians().cos());
         let tpu = p
-            .measurement(&trajectory, &m, SurfaceNormal::Given(enu_to_ecef * n_enu), &mut Cursor::default())
+            .measurement(
+                &trajectory,
+                &m,
+                SurfaceNormal::Given(enu_to_ecef * n_enu),
+                &mut Cursor::default(),
+            )
             .unwrap();
         let expected = 1000.0 * 0.5e-3 / 4.0 * 30f64.to_radians().tan();
         assert!((tpu.incidence - 30f64.to_radians()).abs() < 1e-6, "{}", tpu.incidence);
         // Nadir beam: the range error is vertical (to 1e-9 of the beam's tilt from the local vertical).
-        assert!((tpu.sigma_up() - expected).abs() < 1e-9, "{} vs {expected}", tpu.sigma_up());
+        assert!(
+            (tpu.sigma_up() - expected).abs() < 1e-9,
+            "{} vs {expected}",
+            tpu.sigma_up()
+        );
         assert!(tpu.sigma_horizontal() < 1e-9);
         // The vertical normal gives θ = 0 and no footprint term.
         let flat = p

@@ -47,13 +47,21 @@ pub struct ReportInput<'a> {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// A colour for `t` in 0..1 (blue → cyan → yellow → red).
 fn colour(t: f64) -> String {
     let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
-    let stops = [(0.0, [49, 54, 149]), (0.33, [69, 190, 207]), (0.66, [254, 224, 90]), (1.0, [215, 48, 39])];
+    let stops = [
+        (0.0, [49, 54, 149]),
+        (0.33, [69, 190, 207]),
+        (0.66, [254, 224, 90]),
+        (1.0, [215, 48, 39]),
+    ];
     let mut c = stops[3].1;
     for w in stops.windows(2) {
         let ((a, ca), (b, cb)) = (w[0], w[1]);
@@ -169,7 +177,12 @@ pub fn html(r: &ReportInput) -> String {
     );
     s.push_str("<h2>Inputs</h2><table>");
     for (k, v) in &r.inputs {
-        let _ = write!(s, "<tr><td>{}</td><td style=\"text-align:left\">{}</td></tr>", esc(k), esc(v));
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td style=\"text-align:left\">{}</td></tr>",
+            esc(k),
+            esc(v)
+        );
     }
     s.push_str("</table><h2>Per strip</h2>");
     s.push_str(
@@ -180,7 +193,10 @@ pub fn html(r: &ReportInput) -> String {
         s.push_str("<th>mean</th><th>median</th><th>p95</th><th>max</th>");
     }
     s.push_str("</tr>");
-    let rows = r.strips.iter().map(|x| (x.strip.map(|v| v.to_string()).unwrap_or_default(), x));
+    let rows = r
+        .strips
+        .iter()
+        .map(|x| (x.strip.map(|v| v.to_string()).unwrap_or_default(), x));
     for (name, x) in rows.chain(r.all.map(|a| ("all".to_string(), a))) {
         let _ = write!(
             s,
@@ -254,7 +270,10 @@ mod tests {
             ..Default::default()
         });
         assert!(h.contains("<svg") && h.contains("a&lt;b&gt;.out"));
-        assert!(!h.contains("<script") && !h.contains("http://") && !h.contains("https://") || h.contains("xmlns=\"http://www.w3.org/2000/svg\""));
+        assert!(
+            !h.contains("<script") && !h.contains("http://") && !h.contains("https://")
+                || h.contains("xmlns=\"http://www.w3.org/2000/svg\"")
+        );
         assert_eq!(h.matches("<circle").count(), 200);
         assert_eq!(colour(0.0), "#313695");
         assert_eq!(colour(1.0), "#d73027");

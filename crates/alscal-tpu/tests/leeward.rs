@@ -33,7 +33,9 @@ use nalgebra::{Matrix3, Vector3};
 use std::path::PathBuf;
 
 fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/leeward").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/leeward")
+        .join(name)
 }
 
 /// The variants of leeward's model that the comparison steps through.
@@ -108,7 +110,12 @@ fn leeward_covariance(g: &Geometry, v: LeewardVariant) -> Matrix3<f64> {
     // Scan angle: ρ × the direction of increasing scan angle (perpendicular to the beam, about the
     // scanner x axis R_LN x̂).
     let axis = g.r_ng * (g.r_ln * Vector3::x());
-    let var_a = 1.745329e-5f64.powi(2) + if v.footprint_in_scan_angle { gamma_q * gamma_q } else { 0.0 };
+    let var_a = 1.745329e-5f64.powi(2)
+        + if v.footprint_in_scan_angle {
+            gamma_q * gamma_q
+        } else {
+            0.0
+        };
     add(axis.cross(&u) * rho, var_a.sqrt());
     // Lever arm.
     for k in 0..3 {
@@ -213,7 +220,9 @@ fn compare(system_file: &str) {
         .collect();
     let (ah, av) = mean_h_v(alscal.iter().copied());
     let range: Vec<f64> = case.measurements.iter().map(|(m, _)| m.range).collect();
-    let (rmin, rmax) = range.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| (a.min(*r), b.max(*r)));
+    let (rmin, rmax) = range
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), r| (a.min(*r), b.max(*r)));
     println!("leeward flight: {} points, ranges {rmin:.1}–{rmax:.1} m", range.len());
     println!("alscal (docs mapping of config.toml): mean σ_h {ah:.4} m, mean σ_v {av:.4} m");
 
@@ -262,7 +271,10 @@ fn compare(system_file: &str) {
         let l = leeward_covariance(g, steps[3].1);
         let (lh, lv) = h_v(&l);
         let (h, v) = h_v(c);
-        assert!((lh / h - 1.0).abs() < 0.01 && (lv / v - 1.0).abs() < 0.01, "{lh} {h} {lv} {v}");
+        assert!(
+            (lh / h - 1.0).abs() < 0.01 && (lv / v - 1.0).abs() < 0.01,
+            "{lh} {h} {lv} {v}"
+        );
     }
 
     // alscal with leeward's model choices (footprint also in the scan angle, boresight σ on
@@ -291,7 +303,16 @@ fn compare(system_file: &str) {
     // Monte Carlo on the real geometry: first, median-range and last point.
     for i in [0, case.measurements.len() / 2, case.measurements.len() - 1] {
         let (m, _) = &case.measurements[i];
-        let c = monte_carlo(&case.system, &model, &case.trajectory, m, SurfaceNormal::Vertical, 4000, i as u64).unwrap();
+        let c = monte_carlo(
+            &case.system,
+            &model,
+            &case.trajectory,
+            m,
+            SurfaceNormal::Vertical,
+            4000,
+            i as u64,
+        )
+        .unwrap();
         println!(
             "Monte Carlo point {i}: σ propagated {:?} sampled {:?}",
             c.sigma_propagated(),

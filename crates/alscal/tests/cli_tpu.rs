@@ -10,7 +10,9 @@ fn alscal() -> Command {
 }
 
 fn leeward(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/leeward").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/leeward")
+        .join(name)
 }
 
 fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
@@ -21,11 +23,17 @@ fn rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap().split(',').map(String::from).collect();
-    (header, lines.map(|l| l.split(',').map(String::from).collect()).collect())
+    (
+        header,
+        lines.map(|l| l.split(',').map(String::from).collect()).collect(),
+    )
 }
 
 fn col(header: &[String], name: &str) -> usize {
-    header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
 }
 
 #[test]
@@ -107,18 +115,43 @@ fn las_output_carries_the_sigmas_as_extra_bytes() {
         .vlrs()
         .iter()
         .filter(|v| v.record_id == 4)
-        .flat_map(|v| v.data.chunks(192).map(|d| String::from_utf8_lossy(&d[4..36]).trim_end_matches('\0').to_string()))
+        .flat_map(|v| {
+            v.data
+                .chunks(192)
+                .map(|d| String::from_utf8_lossy(&d[4..36]).trim_end_matches('\0').to_string())
+        })
         .collect();
     assert_eq!(
         names,
-        ["sigma_east", "sigma_north", "sigma_up", "sigma_horizontal", "sigma_vertical", "horizontal_95", "vertical_95", "incidence"]
+        [
+            "sigma_east",
+            "sigma_north",
+            "sigma_up",
+            "sigma_horizontal",
+            "sigma_vertical",
+            "horizontal_95",
+            "vertical_95",
+            "incidence"
+        ]
     );
     let data = reader.read_all().unwrap();
     let pts: Vec<las::Point> = data.points().map(|p| p.unwrap()).collect();
     assert_eq!(pts.len(), r.len());
     for (p, row) in pts.iter().zip(&r) {
         let f = |k: usize| f32::from_le_bytes(p.extra_bytes[4 * k..4 * k + 4].try_into().unwrap()) as f64;
-        for (k, name) in ["sigma_east", "sigma_north", "sigma_up", "sigma_horizontal", "sigma_vertical", "horizontal_95", "vertical_95", "incidence"].iter().enumerate() {
+        for (k, name) in [
+            "sigma_east",
+            "sigma_north",
+            "sigma_up",
+            "sigma_horizontal",
+            "sigma_vertical",
+            "horizontal_95",
+            "vertical_95",
+            "incidence",
+        ]
+        .iter()
+        .enumerate()
+        {
             let c: f64 = row[col(&h, name)].parse().unwrap();
             // CSV rounds to 1e-5 m (1e-3 deg), f32 to 6e-8 relative.
             assert!((f(k) - c).abs() < 1e-3, "{name}: {} vs {c}", f(k));
@@ -126,7 +159,12 @@ fn las_output_carries_the_sigmas_as_extra_bytes() {
         assert!((p.gps_time.unwrap() - row[col(&h, "time")].parse::<f64>().unwrap()).abs() < 1e-5);
         assert_eq!(p.point_source_id, 36);
         // UTM zone 11 north (the first point's): leeward's points are near (320 km, 4181 km).
-        assert!((p.x - 320_000.0).abs() < 5_000.0 && (p.y - 4_181_000.0).abs() < 5_000.0, "{} {}", p.x, p.y);
+        assert!(
+            (p.x - 320_000.0).abs() < 5_000.0 && (p.y - 4_181_000.0).abs() < 5_000.0,
+            "{} {}",
+            p.x,
+            p.y
+        );
     }
 }
 
@@ -152,7 +190,11 @@ impl Synthetic {
             for k in 0..60 {
                 let a = -30.0 + 60.0 * k as f64 / 59.0;
                 let t = 101.0 + line as f64 * 0.15 + k as f64 * 0.001;
-                meas += &format!("{t},{},{a},1,1,{}\n", 1000.0 / f64::cos(a * std::f64::consts::PI / 180.0), 1 + line / 10);
+                meas += &format!(
+                    "{t},{},{a},1,1,{}\n",
+                    1000.0 / f64::cos(a * std::f64::consts::PI / 180.0),
+                    1 + line / 10
+                );
             }
         }
         s.write("meas.csv", &meas);
@@ -243,7 +285,10 @@ fn same_seed_gives_the_same_bytes() {
     let sa = std::fs::read_to_string(s.path("a.summary.json")).unwrap();
     let sb = std::fs::read_to_string(s.path("b.summary.json")).unwrap();
     assert_eq!(sa.replace("a.csv", ""), sb.replace("b.csv", ""));
-    assert_eq!(std::fs::read(s.path("a.csv")).unwrap(), std::fs::read(s.path("b.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(s.path("a.csv")).unwrap(),
+        std::fs::read(s.path("b.csv")).unwrap()
+    );
 }
 
 #[test]
@@ -251,7 +296,10 @@ fn bad_inputs_fail_cleanly_without_output() {
     let s = Synthetic::new();
     let o = s.tpu("[gnss]\nup = 0.1\n", "x.csv", &[]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("u.toml") && err.contains("up"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("u.toml") && err.contains("up"),
+        "{err}"
+    );
     assert!(!s.path("x.csv").exists() && !s.path("x.summary.json").exists());
 
     let o = s.tpu("[range]\nsigma = -1\n", "x.csv", &[]);
@@ -264,7 +312,10 @@ fn bad_inputs_fail_cleanly_without_output() {
     s.write("meas.csv", &meas);
     let o = s.tpu("[range]\nsigma = 0.01\n", "x.csv", &[]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("record 1201") && err.contains("outside"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("record 1201") && err.contains("outside"),
+        "{err}"
+    );
     assert!(!s.path("x.csv").exists());
     assert!(!err.contains("panicked"));
 

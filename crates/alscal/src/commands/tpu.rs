@@ -7,8 +7,8 @@
 
 use alscal_formats::atomic::{write_atomic, AtomicFile};
 use alscal_formats::crs::{Crs, CrsRequest, PointCrs};
-use alscal_formats::las::{ExtraField, ExtraType, LasPoint, LasWriter};
 use alscal_formats::gpstime::{convert, TimeScale};
+use alscal_formats::las::{ExtraField, ExtraType, LasPoint, LasWriter};
 use alscal_formats::las_read::{LasReader, LasRecord};
 use alscal_formats::measurements::{MeasurementReader, MeasurementRecord};
 use alscal_formats::smrmsg::read_smrmsg;
@@ -92,7 +92,7 @@ pub struct TpuArgs {
 enum Input {
     Measurements(MeasurementReader),
     Las {
-        reader: LasReader,
+        reader: Box<LasReader>,
         crs: PointCrs,
         las_scale: TimeScale,
         traj_scale: TimeScale,
@@ -188,7 +188,10 @@ impl Input {
 }
 
 fn with_extension(p: &Path, ext: &str) -> PathBuf {
-    let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     p.with_file_name(format!("{stem}.{ext}"))
 }
 
@@ -286,12 +289,18 @@ pub fn run(a: TpuArgs) -> Result<()> {
     let las_out = match ext.as_str() {
         "csv" => false,
         "las" | "laz" => true,
-        _ => bail!("{}: the per-point output must end in .csv, .las or .laz", a.output.display()),
+        _ => bail!(
+            "{}: the per-point output must end in .csv, .las or .laz",
+            a.output.display()
+        ),
     };
     if a.chunk == 0 {
         bail!("--chunk must be at least 1");
     }
-    let summary_path = a.summary.clone().unwrap_or_else(|| with_extension(&a.output, "summary.json"));
+    let summary_path = a
+        .summary
+        .clone()
+        .unwrap_or_else(|| with_extension(&a.output, "summary.json"));
     let report_path = a.report.clone().unwrap_or_else(|| with_extension(&a.output, "html"));
     let system = read_system(&a.system)?;
     let trajectory = read_trajectory(&a.trajectory)?;
@@ -335,7 +344,7 @@ pub fn run(a: TpuArgs) -> Result<()> {
             );
         }
         Input::Las {
-            reader,
+            reader: Box::new(reader),
             crs,
             las_scale: info.time_scale,
             traj_scale,
@@ -356,8 +365,14 @@ pub fn run(a: TpuArgs) -> Result<()> {
     };
     let prop = Propagator::new(&system, model.clone());
 
-    let mut csv = if las_out { None } else { Some(AtomicFile::create(&a.output)?) };
-    let mut w = csv.as_mut().map(|f| std::io::BufWriter::with_capacity(1 << 20, f.file()));
+    let mut csv = if las_out {
+        None
+    } else {
+        Some(AtomicFile::create(&a.output)?)
+    };
+    let mut w = csv
+        .as_mut()
+        .map(|f| std::io::BufWriter::with_capacity(1 << 20, f.file()));
     if let Some(w) = w.as_mut() {
         writeln!(w, "{CSV_HEADER}").with_context(|| a.output.display().to_string())?;
     }
@@ -386,9 +401,9 @@ pub fn run(a: TpuArgs) -> Result<()> {
                     .par_iter()
                     .enumerate()
                     .map(|(i, m)| {
-                        geo.point(&trajectory, m).map(|p| p.v).map_err(|e| {
-                            anyhow!("{}: record {}: {e}", input_path.display(), done + i as u64 + 1)
-                        })
+                        geo.point(&trajectory, m)
+                            .map(|p| p.v)
+                            .map_err(|e| anyhow!("{}: record {}: {e}", input_path.display(), done + i as u64 + 1))
                     })
                     .collect();
                 chunk.points = pts?;
@@ -405,15 +420,21 @@ pub fn run(a: TpuArgs) -> Result<()> {
         } else {
             None
         };
-        prop.batch(&trajectory, &chunk.measurements, normals.as_deref(), default_normal, &mut tpus)
-            .map_err(|(i, e)| {
-                anyhow!(
-                    "{}: record {} (time {:.6} s): {e}",
-                    input_path.display(),
-                    done + i as u64 + 1,
-                    chunk.measurements[i].time
-                )
-            })?;
+        prop.batch(
+            &trajectory,
+            &chunk.measurements,
+            normals.as_deref(),
+            default_normal,
+            &mut tpus,
+        )
+        .map_err(|(i, e)| {
+            anyhow!(
+                "{}: record {} (time {:.6} s): {e}",
+                input_path.display(),
+                done + i as u64 + 1,
+                chunk.measurements[i].time
+            )
+        })?;
 
         // Monte Carlo on the selected pulses of this chunk.
         if a.monte_carlo > 0 {
@@ -423,7 +444,15 @@ pub fn run(a: TpuArgs) -> Result<()> {
                 let i = (g - done) as usize;
                 let normal = normals.as_ref().map(|v| v[i]).unwrap_or(default_normal);
                 let m = &chunk.measurements[i];
-                let c = monte_carlo(&system, &model, &trajectory, m, normal, a.monte_carlo, a.seed.wrapping_add(g))?;
+                let c = monte_carlo(
+                    &system,
+                    &model,
+                    &trajectory,
+                    m,
+                    normal,
+                    a.monte_carlo,
+                    a.seed.wrapping_add(g),
+                )?;
                 mc_rows.push(McRow {
                     index: g,
                     time: m.time,
@@ -448,7 +477,8 @@ pub fn run(a: TpuArgs) -> Result<()> {
                 })
                 .collect();
             for b in &blocks {
-                w.write_all(b.as_bytes()).with_context(|| a.output.display().to_string())?;
+                w.write_all(b.as_bytes())
+                    .with_context(|| a.output.display().to_string())?;
             }
         } else {
             if las.is_none() {
@@ -465,8 +495,8 @@ pub fn run(a: TpuArgs) -> Result<()> {
         for (i, (t, s)) in tpus.iter().zip(&chunk.strips).enumerate() {
             acc.add(*s, t);
             let g = done + i as u64;
-            if g % map_stride == 0 {
-                let (o, r) = origin.get_or_insert_with(|| (t.point, t.enu));
+            if g.is_multiple_of(map_stride) {
+                let (o, r) = origin.get_or_insert((t.point, t.enu));
                 let d = *r * (t.point - *o).v;
                 map.push(MapPoint {
                     east: d.x,
