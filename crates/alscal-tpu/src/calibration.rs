@@ -16,8 +16,13 @@
 //!
 //! - `estimates[].name`: a parameter component as named by `alscal_model::params` (`Param::name`);
 //!   `sigma` its standard deviation in the parameter's written unit (m, ppm, deg, s); `unit`, if
-//!   present, must be that unit's symbol; `value` is not used here (the system file carries the
-//!   calibrated values).
+//!   present, must be that unit's symbol; the estimate (`estimate` or `value`) is not used here
+//!   (the system file carries the calibrated values).
+//! - A merged estimate (MODEL.md section 7: `C = Σ c_m p_m`, estimated once and applied to one
+//!   member) names the combination in `name` and gives `members` (`[["boresight.roll", 1.0],
+//!   ["scan_angle_offset", -1.0]]`) and `applied_to` (the member the calibrated system changed):
+//!   its uncertainty is taken as that of `applied_to`, scaled by `1/c_applied`, since the
+//!   calibrated system moved that member by `ΔC / c_applied`.
 //! - `covariance` (n × n, in written units squared, rows and columns in the order of
 //!   `estimates`) or `correlation` (n × n, with the `sigma`s); if both are present the covariance
 //!   is used; with neither the parameters are taken as uncorrelated with their `sigma`s.
@@ -38,6 +43,10 @@ struct EstimateJson {
     sigma: Option<f64>,
     #[serde(default)]
     unit: Option<String>,
+    #[serde(default)]
+    applied_to: Option<String>,
+    #[serde(default)]
+    members: Option<Vec<(String, f64)>>,
 }
 
 #[derive(Deserialize)]
@@ -118,9 +127,26 @@ impl CalibrationCovariance {
         let n = json.estimates.len();
         let mut params = Vec::with_capacity(n);
         let mut sigmas = Vec::with_capacity(n);
+        let mut factors = Vec::with_capacity(n);
         for (i, e) in json.estimates.iter().enumerate() {
-            let p = Param::from_name(&e.name)
-                .ok_or_else(|| bad(format!("estimates[{i}]: unknown parameter `{}`", e.name)))?;
+            let target = e.applied_to.as_deref().unwrap_or(&e.name);
+            let p =
+                Param::from_name(target).ok_or_else(|| bad(format!("estimates[{i}]: unknown parameter `{target}`")))?;
+            let factor = match (&e.applied_to, &e.members) {
+                (Some(a), Some(ms)) => {
+                    let c = ms
+                        .iter()
+                        .find(|(m, _)| m == a)
+                        .map(|(_, c)| *c)
+                        .ok_or_else(|| bad(format!("estimates[{i}]: `applied_to` {a} is not among its members")))?;
+                    if !(c.is_finite() && c != 0.0) {
+                        return Err(bad(format!("estimates[{i}]: coefficient of {a} is {c}")));
+                    }
+                    1.0 / c
+                }
+                _ => 1.0,
+            };
+            factors.push(factor);
             if let Some(u) = &e.unit {
                 if u != p.unit().symbol() {
                     return Err(bad(format!(
@@ -167,6 +193,7 @@ impl CalibrationCovariance {
                 None => DMatrix::from_fn(n, n, |i, j| if i == j { s[i] * s[i] } else { 0.0 }),
             }
         };
+        let covariance = DMatrix::from_fn(n, n, |i, j| covariance[(i, j)] * factors[i] * factors[j]);
         Self::new(params, covariance, path)
     }
 
@@ -200,6 +227,22 @@ mod tests {
         assert!((c.covariance[(0, 1)] - 0.5 * 0.002 * 0.03).abs() < 1e-18);
         let back = &c.sqrt * c.sqrt.transpose();
         assert!((back - &c.covariance).amax() < 1e-15);
+    }
+
+    /// The calibration branch's merged unknowns: `C = boresight.roll − scan_angle_offset` applied to
+    /// `scan_angle_offset` (coefficient −1) moves that member by −ΔC: σ unchanged, correlations
+    /// with the other estimates change sign.
+    #[test]
+    fn merged_estimates_map_to_the_member_they_were_applied_to() {
+        let text = r#"{"estimates": [
+            {"name": "boresight.roll-scan_angle_offset", "members": [["boresight.roll", 1.0], ["scan_angle_offset", -1.0]],
+             "applied_to": "scan_angle_offset", "unit": "deg", "estimate": 0.01, "sigma": 0.002},
+            {"name": "range_bias", "members": [["range_bias", 1.0]], "applied_to": "range_bias", "unit": "m", "sigma": 0.01}],
+          "correlation": [[1.0, 0.4], [0.4, 1.0]]}"#;
+        let c = CalibrationCovariance::parse(text, Path::new("c.json")).unwrap();
+        assert_eq!(c.params, vec![Param::ScanAngleOffset, Param::RangeBias]);
+        assert!((c.sigma(0) - 0.002).abs() < 1e-15);
+        assert!((c.covariance[(0, 1)] + 0.4 * 0.002 * 0.01).abs() < 1e-18);
     }
 
     #[test]

@@ -275,6 +275,63 @@ fn measurements_input_gives_the_expected_sigmas_for_simple_models() {
     assert_eq!(sj["pca_fallback_to_vertical"], 0);
 }
 
+/// Per-epoch sigmas from an SMRMSG file replace [gnss] and [ins], interpolated to each pulse; a
+/// calibration covariance gives the same σ as the equivalent uncertainty-file entry.
+#[test]
+fn smrmsg_and_calibration_sources_are_used() {
+    use alscal_formats::smrmsg::{write_smrmsg, AccuracyRecord};
+    let s = Synthetic::new();
+    // North RMS ramps 0.01 → 0.11 m over 100–110 s; east and down constant; no attitude RMS.
+    let recs: Vec<AccuracyRecord> = (0..=10)
+        .map(|i| AccuracyRecord {
+            time: 100.0 + i as f64,
+            position_ned: [0.01 + 0.01 * i as f64, 0.04, 0.07],
+            velocity_ned: [0.0; 3],
+            attitude: [0.0; 3],
+        })
+        .collect();
+    write_smrmsg(s.path("smrmsg.out"), &recs).unwrap();
+    let o = s.tpu(
+        "[gnss]\nnorth = 9.0\n[sources]\nsmrmsg = \"smrmsg.out\"\n",
+        "a.csv",
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (h, r) = rows(&s.path("a.csv"));
+    for row in &r {
+        let g = |name: &str| row[col(&h, name)].parse::<f64>().unwrap();
+        let expected_n = 0.01 + 0.01 * (g("time") - 100.0);
+        assert!(
+            (g("sigma_north") - expected_n).abs() < 3e-5,
+            "{} vs {expected_n}",
+            g("sigma_north")
+        );
+        assert!((g("sigma_east") - 0.04).abs() < 2e-5 && (g("sigma_up") - 0.07).abs() < 2e-5);
+    }
+
+    s.write(
+        "cal.json",
+        r#"{"estimates": [{"name": "boresight.roll", "estimate": 0.0, "sigma": 0.01, "unit": "deg"}]}"#,
+    );
+    let a = s.tpu("[sources]\ncalibration = \"cal.json\"\n", "c.csv", &[]);
+    let b = s.tpu("[boresight]\nroll = 0.01\n", "d.csv", &[]);
+    assert!(
+        a.status.success() && b.status.success(),
+        "{}",
+        String::from_utf8_lossy(&a.stderr)
+    );
+    let ((h, ra), (_, rb)) = (rows(&s.path("c.csv")), rows(&s.path("d.csv")));
+    for (x, y) in ra.iter().zip(&rb) {
+        for name in ["sigma_east", "sigma_north", "sigma_up"] {
+            let (u, v): (f64, f64) = (x[col(&h, name)].parse().unwrap(), y[col(&h, name)].parse().unwrap());
+            assert!((u - v).abs() < 2e-5, "{name}: {u} vs {v}");
+        }
+    }
+    // 0.01° at about 1000–1150 m is 0.17–0.20 m across track (east, heading north).
+    let e: f64 = ra[0][col(&h, "sigma_east")].parse().unwrap();
+    assert!((0.15..0.22).contains(&e), "{e}");
+}
+
 #[test]
 fn same_seed_gives_the_same_bytes() {
     let s = Synthetic::new();
