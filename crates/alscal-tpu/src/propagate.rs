@@ -208,8 +208,8 @@ impl Propagator {
         let r_ng = pose.attitude.m;
         let a = m * r_ng.transpose();
         let e_r = r_ng.column(0).into_owned();
-        let hn = e_r.x.hypot(e_r.y);
-        // At pitch ±90° the heading is undefined; any horizontal axis is then as good.
+        let hn = (e_r.x * e_r.x + e_r.y * e_r.y).sqrt(); // a unit vector: no overflow
+                                                         // At pitch ±90° the heading is undefined; any horizontal axis is then as good.
         let (ch, sh) = if hn > 1e-12 {
             (e_r.x / hn, e_r.y / hn)
         } else {
@@ -241,7 +241,7 @@ impl Propagator {
         let n0 = Vector3::new(p.x * ia2, p.y * ia2, p.z * ib2).normalize();
         let f = p - n0 * h;
         let up = Vector3::new(f.x * ia2, f.y * ia2, f.z * ib2).normalize();
-        let r = up.x.hypot(up.y);
+        let r = (up.x * up.x + up.y * up.y).sqrt(); // a unit vector: no overflow
         let (east, north) = if r > 1e-9 {
             let e = Vector3::new(-up.y / r, up.x / r, 0.0);
             (e, up.cross(&e))
@@ -350,15 +350,14 @@ impl Propagator {
 
         // The calibration's covariance, J_p C J_pᵀ.
         if let Some(c) = &m.calibration {
+            // Σ_ij C_ij c_i c_jᵀ = Σ_i c_i (Σ_j C_ij c_j)ᵀ.
             let k = c.params.len();
             for i in 0..k {
-                let ci = col(c.params[i]);
+                let mut w = Vector3::zeros();
                 for j in 0..k {
-                    let cij = c.covariance[(i, j)];
-                    if cij != 0.0 {
-                        s += ci * col(c.params[j]).transpose() * cij;
-                    }
+                    w += col(c.params[j]) * c.covariance[(i, j)];
                 }
+                s += col(c.params[i]) * w.transpose();
             }
         }
 
@@ -420,7 +419,8 @@ impl Propagator {
         out: &mut Vec<PointTpu>,
     ) -> Result<(), (usize, ModelError)> {
         const BLOCK: usize = 4096;
-        out.clear();
+        // Every slot is overwritten below: only a change of length needs filling.
+        out.truncate(measurements.len());
         out.resize(
             measurements.len(),
             PointTpu {
