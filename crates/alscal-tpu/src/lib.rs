@@ -19,6 +19,29 @@
 //! - [`summary`]: per-strip statistics (streaming histograms) and the 95 % confidence factors;
 //! - [`report`]: a self-contained HTML report with an inline SVG map.
 //!
+//! ```
+//! use alscal_model::prelude::*;
+//! use alscal_tpu::propagate::Cursor;
+//! use alscal_tpu::{Propagator, SurfaceNormal, UncertaintyModel};
+//!
+//! // Level flight due north at 1000 m, a nadir pulse; 3 cm of GNSS noise north, 2 cm range noise.
+//! let trajectory = Trajectory::new(vec![
+//!     TrajectorySample { time: 0.0, height: 1000.0, ..Default::default() },
+//!     TrajectorySample { time: 1.0, lat: 1e-5, height: 1000.0, ..Default::default() },
+//! ])?;
+//! let model = UncertaintyModel::parse(
+//!     "[gnss]\nnorth = 0.03\n[range]\nsigma = 0.02\n",
+//!     std::path::Path::new("u.toml"),
+//! )?;
+//! let prop = Propagator::new(&SystemModel::default(), model);
+//! let m = Measurement { time: 0.5, range: 1000.0, scan_angle: 0.0 };
+//! let tpu = prop.measurement(&trajectory, &m, SurfaceNormal::Vertical, &mut Cursor::default())?;
+//! assert!((tpu.sigma_north() - 0.03).abs() < 1e-9);
+//! assert!((tpu.sigma_vertical() - 0.02).abs() < 1e-9); // the nadir beam is vertical
+//! assert!((tpu.vertical_95() - 1.96 * 0.02).abs() < 1e-9);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! Confidence levels: every `sigma_*` is 1-sigma; `horizontal_95 = 2.4477 √((σ_E²+σ_N²)/2)`
 //! (NSSDA circular, FGDC-STD-007.3-1998) and `vertical_95 = 1.96 σ_U`.
 #![warn(missing_docs)]
