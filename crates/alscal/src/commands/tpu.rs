@@ -81,7 +81,7 @@ pub struct TpuArgs {
     /// GPS week, when the LAS times and the trajectory are on different time scales.
     #[arg(long, value_name = "N")]
     pub gps_week: Option<u32>,
-    /// Pulses per chunk (memory is bounded by about 300 bytes per pulse of a chunk).
+    /// Pulses per chunk (memory is bounded by about 600 bytes per pulse of a chunk).
     #[arg(long, value_name = "N", default_value_t = 1 << 20)]
     pub chunk: usize,
     /// No progress bar and no summary on stderr.
