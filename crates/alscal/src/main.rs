@@ -31,10 +31,16 @@ enum Command {
     Demo(commands::demo::DemoArgs),
     /// Georeference laser measurements with a trajectory and a system file (seed eq. 2).
     Georef(commands::georef::GeorefArgs),
+    /// Describe a LAS/LAZ, trajectory, SMRMSG, measurement or system file (text, or --json).
+    Info(commands::info::InfoArgs),
+    /// Recover range and scan angle from LAS/LAZ points, a trajectory and a system file (the inverse of georef).
+    Measurements(commands::measurements::MeasurementsArgs),
     /// Which errors matter (displacement per parameter) and which a calibration can estimate.
     Sensitivity(commands::sensitivity::SensitivityArgs),
     /// Simulate a survey (flight, scanner, terrain, buildings, every error) with its ground truth.
     Simulate(commands::simulate::SimulateArgs),
+    /// Per-point total propagated uncertainty (TPU) with a Monte Carlo check (docs/uncertainty.md).
+    Tpu(commands::tpu::TpuArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,8 +48,11 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Demo(a) => commands::demo::run(a),
         Command::Georef(a) => commands::georef::run(a),
+        Command::Measurements(a) => commands::measurements::run(a),
+        Command::Info(a) => commands::info::run(a),
         Command::Sensitivity(a) => commands::sensitivity::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Tpu(a) => commands::tpu::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
