@@ -12,18 +12,20 @@ use alscal_sim::simulate::SurfaceClass;
 use alscal_sim::{PulseRecord, Scenario, Simulation};
 use nalgebra::Vector3;
 
-/// A small survey: two 300 m strips in opposite directions and a cross strip at another
-/// height, over hills with 25 buildings, every constant error non-zero.
+/// A small survey: two 100 m strips in opposite directions and a cross strip at another
+/// height, over hills with 12 buildings, every constant error non-zero (about 35,000 pulses:
+/// the suite runs in debug builds).
 fn small() -> Scenario {
     let mut s = Scenario::default();
-    s.flight.area.length = 300.0;
-    s.flight.area.width = 150.0;
-    s.flight.height = 400.0;
-    s.flight.area.cross_height = Some(550.0);
+    s.flight.speed = 100.0;
+    s.flight.area.length = 100.0;
+    s.flight.area.width = 80.0;
+    s.flight.height = 250.0;
+    s.flight.area.cross_height = Some(350.0);
     s.flight.run_in = 100.0;
-    s.buildings.count = 25;
-    s.buildings.area = [300.0, 300.0];
-    s.scanner.pulse_rate = 20_000.0;
+    s.buildings.count = 12;
+    s.buildings.area = [160.0, 160.0];
+    s.scanner.pulse_rate = 10_000.0;
     s.noise = NoiseConfig::default();
     s
 }
@@ -65,7 +67,7 @@ fn measurements_truth_trajectory_and_truth_system_reproduce_the_truth() {
         let mut s = small();
         s.system.reference = reference;
         let (sim, records) = run(&s);
-        assert!(records.len() > 50_000, "{}", records.len());
+        assert!(records.len() > 20_000, "{}", records.len());
         let traj = Trajectory::new(sim.navigation.truth_rate.clone().unwrap()).unwrap();
         let worst = worst_error(&traj, &sim, &records);
         // The inversion is exact; what remains is rounding (µm). 1 mm is the contract.
@@ -126,7 +128,7 @@ fn true_points_lie_on_the_dem_and_on_roof_planes() {
             SurfaceClass::Wall => {}
         }
     }
-    assert!(ground > 10_000 && roofs > 1_000, "{ground} {roofs}");
+    assert!(ground > 10_000 && roofs > 500, "{ground} {roofs}");
     assert!(worst_dem < 1e-3, "worst |h − DEM| {worst_dem} m");
     assert!(worst_roof < 1e-3, "worst roof-plane distance {worst_roof} m");
 }
