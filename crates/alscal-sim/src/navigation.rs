@@ -113,7 +113,8 @@ pub fn applied_antenna_arm(scenario: &Scenario, errors: &ErrorParams) -> Vector3
 }
 
 /// Builds the recorded navigation solution from the truth. `strip_starts` are the times the
-/// strips begin (time-varying errors restart there).
+/// segments of the strips begin (the flight's start, then the middle of each turn): the
+/// time-varying errors restart there, so each strip is flown under one GNSS bias and one drift run.
 pub fn record(
     scenario: &Scenario,
     truth: &Trajectory,

@@ -547,7 +547,7 @@ impl<'de> Deserialize<'de> for ErrorsConfig {
 pub enum DriftModel {
     /// No drift.
     None,
-    /// `δ(t) = rate · (t − t_strip)`, restarting at each strip.
+    /// `δ(t) = rate · (t − t_k)`, restarting at `t_k`, the middle of the turn before strip `k` (the flight's start for the first).
     Linear,
     /// A random walk restarting from zero at each strip: σ grows as `sigma · √(t/1 h)`.
     RandomWalk,
@@ -561,7 +561,7 @@ pub enum DriftModel {
 pub struct TimeVaryingConfig {
     /// `none`, `linear`, `random_walk` or `gauss_markov`.
     pub ins_drift: DriftModel,
-    /// Linear drift rate about north, east, down, degrees per hour.
+    /// Linear drift rate about north, east, down, degrees per hour (restarting in the turn before each strip).
     pub ins_drift_rate: [f64; 3],
     /// Random walk: degrees per √hour; Gauss–Markov: steady-state σ, degrees (north, east, down).
     pub ins_drift_sigma: [f64; 3],

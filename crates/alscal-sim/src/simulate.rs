@@ -294,7 +294,16 @@ impl Simulation {
         let scene = Scene::new(frame, terrain, &specs).map_err(|m| SimError::scenario("buildings", m))?;
         let strips = plan(&scenario, &scene)?;
         let flight = fly(&scenario, &scene, &strips, &mut rng(scenario.seed, STREAM_DYNAMICS))?;
-        let starts: Vec<f64> = flight.strips.iter().map(|s| s.start_time).collect();
+        // Time-varying errors change in the middle of each turn (the first segment starts with the flight).
+        let starts: Vec<f64> = flight
+            .strips
+            .iter()
+            .enumerate()
+            .map(|(k, s)| match k {
+                0 => flight.trajectory.span().0,
+                _ => 0.5 * (flight.strips[k - 1].end_time + s.start_time),
+            })
+            .collect();
         let navigation = record(
             &scenario,
             &flight.trajectory,

@@ -1,0 +1,200 @@
+//! The default scenario is worth calibrating; a GeoTIFF DEM works; time-varying errors and noise
+//! move the points by what they should; observed points show the injected errors.
+
+use alscal_model::frames::{Ecef, Vector};
+use alscal_model::geodesy::ecef_to_geodetic;
+use alscal_model::georef::{Georeferencer, Measurement};
+use alscal_model::trajectory::Trajectory;
+use alscal_sim::scenario::{DriftModel, NoiseConfig, RoofKind, Scenario, TerrainKind};
+use alscal_sim::simulate::SurfaceClass;
+use alscal_sim::{PulseRecord, Simulation};
+use nalgebra::Vector3;
+use std::collections::BTreeSet;
+
+#[test]
+fn default_scenario_is_worth_calibrating() {
+    let sim = Simulation::prepare(&Scenario::default()).unwrap();
+    let strips = &sim.flight.strips;
+    let parallel: Vec<_> = strips.iter().filter(|s| !s.strip.cross).collect();
+    assert!(parallel.len() >= 4, "{}", parallel.len());
+    // Both directions: some strips head north, some south.
+    let dirs: BTreeSet<i64> = parallel
+        .iter()
+        .map(|s| s.strip.direction()[1].signum() as i64)
+        .collect();
+    assert_eq!(dirs.len(), 2);
+    // A cross strip, at a second height.
+    let cross: Vec<_> = strips.iter().filter(|s| s.strip.cross).collect();
+    assert!(!cross.is_empty());
+    assert!((cross[0].strip.height - parallel[0].strip.height).abs() > 100.0);
+    // Neighbouring parallel strips overlap: spacing below the swath.
+    let swath = 2.0 * 600.0 * 30f64.to_radians().tan();
+    let spacing = (parallel[1].strip.start[0] - parallel[0].strip.start[0]).abs();
+    assert!(spacing < swath * 0.9, "{spacing} {swath}");
+    // 1 to 5 million pulses.
+    let n = sim.pulse_slots();
+    assert!((1_000_000..=5_000_000).contains(&n), "{n}");
+    // Sloped roofs of several orientations.
+    let sloped: Vec<_> = sim
+        .scene
+        .buildings
+        .iter()
+        .filter(|b| b.spec.roof != RoofKind::Flat)
+        .collect();
+    assert!(sloped.iter().any(|b| b.spec.roof == RoofKind::Gabled));
+    assert!(sloped.iter().any(|b| b.spec.roof == RoofKind::Hipped));
+    let orientations: BTreeSet<i64> = sloped.iter().map(|b| (b.spec.azimuth / 30.0) as i64).collect();
+    assert!(orientations.len() >= 4, "{orientations:?}");
+    // Every constant error is non-zero.
+    assert!(sim.truth_system.errors.0.iter().all(|v| *v != 0.0));
+}
+
+fn small() -> Scenario {
+    let mut s = Scenario::default();
+    s.flight.speed = 100.0;
+    s.flight.area.length = 100.0;
+    s.flight.area.width = 60.0;
+    s.flight.height = 250.0;
+    s.flight.area.cross_strips = 0;
+    s.flight.run_in = 100.0;
+    s.buildings.count = 6;
+    s.buildings.area = [150.0, 150.0];
+    s.scanner.pulse_rate = 10_000.0;
+    s.noise = NoiseConfig::default();
+    s
+}
+
+fn run(s: &Scenario) -> (Simulation, Vec<PulseRecord>) {
+    let sim = Simulation::prepare(s).unwrap();
+    let mut r = Vec::new();
+    sim.run(&mut r, &mut |_| {}).unwrap();
+    (sim, r)
+}
+
+fn errors_against_truth(sim: &Simulation, traj: &Trajectory, records: &[PulseRecord]) -> Vec<f64> {
+    let g = Georeferencer::new(&sim.truth_system);
+    records
+        .iter()
+        .map(|r| {
+            let p = g
+                .point(
+                    traj,
+                    &Measurement {
+                        time: r.time,
+                        range: r.range,
+                        scan_angle: r.scan_angle,
+                    },
+                )
+                .unwrap();
+            (p.v - Vector3::from(r.truth)).norm()
+        })
+        .collect()
+}
+
+#[test]
+fn geotiff_dem_scene_hits_the_interpolated_dem() {
+    let mut s = small();
+    s.terrain.kind = TerrainKind::Geotiff;
+    s.terrain.path = Some(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/dem/dem-hills.tiff").into());
+    s.buildings.count = 0;
+    let (sim, records) = run(&s);
+    // The origin defaults to the DEM's centre (README: origin −87.509, 39.432, 333 × 218 cells of ~9 m).
+    let [lat, lon] = sim.scenario.terrain.origin.unwrap();
+    assert!(
+        (lat - 39.422).abs() < 0.01 && (lon + 87.494).abs() < 0.01,
+        "{lat} {lon}"
+    );
+    assert!(records.len() > 10_000);
+    let mut worst: f64 = 0.0;
+    for r in &records {
+        assert_eq!(r.surface, SurfaceClass::Ground);
+        let g = ecef_to_geodetic(&Vector::<Ecef>::from_raw(Vector3::from(r.truth)));
+        let h = sim.scene.terrain.height(g.lat, g.lon).unwrap();
+        assert!((138.0..=168.5).contains(&h));
+        worst = worst.max((g.height - h).abs());
+    }
+    assert!(worst < 1e-3, "{worst}");
+}
+
+#[test]
+fn observed_points_show_the_injected_errors() {
+    let (_, records) = run(&small());
+    // Default errors: 0.05–0.08° boresight at 250 m is 0.2–0.35 m, plus lever arms, bias, range bias.
+    let mean: f64 = records
+        .iter()
+        .map(|r| (Vector3::from(r.observed) - Vector3::from(r.truth)).norm())
+        .sum::<f64>()
+        / records.len() as f64;
+    assert!(mean > 0.1 && mean < 2.0, "{mean}");
+}
+
+#[test]
+fn linear_ins_drift_and_strip_gnss_bias_are_in_the_recorded_trajectory_only() {
+    let mut s = small();
+    s.navigation.ins_rate = s.navigation.truth_rate;
+    s.time_varying.ins_drift = DriftModel::Linear;
+    s.time_varying.ins_drift_rate = [0.0, 0.0, 36.0]; // 0.01°/s about down
+    let (sim, records) = run(&s);
+    // The truth-rate trajectory (constant errors only) is still consistent.
+    let truth_nav = Trajectory::new(sim.navigation.truth_rate.clone().unwrap()).unwrap();
+    assert!(errors_against_truth(&sim, &truth_nav, &records)
+        .iter()
+        .all(|e| *e < 1e-3));
+    // Through the recorded trajectory, a yaw drift δ(t) = 0.01°/s · (t − t_strip) moves a point
+    // at horizontal distance d from the nadir by about d · δ: check the strip's last pulses.
+    let e = errors_against_truth(&sim, &sim.navigation.recorded, &records);
+    let strip = &sim.flight.strips[0];
+    let t0 = sim.flight.trajectory.span().0;
+    let dt = sim.truth_system.errors.si(alscal_model::params::Param::TimeOffset);
+    let late: Vec<(f64, f64, f64)> = records
+        .iter()
+        .zip(&e)
+        .filter(|(r, _)| r.strip == strip.strip.id && r.time > strip.end_time - 0.1)
+        .map(|(r, e)| {
+            // Horizontal distance from the IMU (the rotation axis) to the point, and the drift
+            // angle then: the first strip's drift runs from the start of the flight.
+            let pose = sim.flight.trajectory.interpolate(r.time + dt).unwrap();
+            let imu = alscal_model::geodesy::geodetic_to_ecef(&pose.position).v;
+            let v = Vector3::from(r.truth) - imu;
+            let (la, lo) = (pose.position.lat, pose.position.lon);
+            let up = Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin()); // ellipsoid normal
+            let delta = (0.01 * (r.time + dt - t0)).to_radians();
+            ((v - up * v.dot(&up)).norm(), delta, *e)
+        })
+        .collect();
+    for (d, delta, err) in &late {
+        // A rotation δ about the local vertical through the IMU moves the point by 2 d sin(δ/2);
+        // the vertical's tilt from the body's z (attitude) adds < 1 %.
+        let expected = 2.0 * d * (0.5 * delta).sin();
+        assert!((err - expected).abs() < 0.01 * expected + 1e-4, "{err} vs {expected}");
+    }
+    assert!(late.len() > 100);
+
+    let mut s = small();
+    s.navigation.ins_rate = s.navigation.truth_rate;
+    s.time_varying.gnss_bias_per_strip = [0.0, 0.0, 0.2];
+    let (sim, records) = run(&s);
+    let e = errors_against_truth(&sim, &sim.navigation.recorded, &records);
+    for (r, err) in records.iter().zip(&e) {
+        let b = sim.navigation.strip_gnss_bias[(r.strip - 1) as usize];
+        // A down bias moves every point of the strip by exactly |b| (a translation).
+        assert!((err - b[2].abs()).abs() < 1e-4, "{err} vs {b:?}");
+    }
+    assert!(sim.navigation.strip_gnss_bias.iter().all(|b| b[2] != 0.0));
+}
+
+#[test]
+fn random_walk_and_gauss_markov_drifts_and_noise_run_and_perturb() {
+    for model in [DriftModel::RandomWalk, DriftModel::GaussMarkov] {
+        let mut s = small();
+        s.time_varying.ins_drift = model;
+        s.time_varying.ins_drift_sigma = [0.05, 0.05, 0.05];
+        s.time_varying.ins_drift_tau = 60.0;
+        s.noise = NoiseConfig::default_scenario();
+        let (sim, records) = run(&s);
+        let e = errors_against_truth(&sim, &sim.navigation.recorded, &records);
+        let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+        // Noise of centimetres plus drift: clearly above the noise-free consistency, below metres.
+        assert!(rms > 0.01 && rms < 3.0, "{model:?} rms {rms}");
+    }
+}

@@ -1,0 +1,162 @@
+//! `alscal simulate` end to end: the default scenario's structure reduced in size, every output
+//! present, `alscal georef` of the outputs reproducing the truth to 1 mm, the same seed giving
+//! the same bytes, and a bad scenario failing cleanly.
+
+use std::path::Path;
+use std::process::Command;
+
+fn alscal() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_alscal"))
+}
+
+/// The default scenario (4 strips in alternating directions, a cross strip at a second height,
+/// hills, buildings with every roof shape, every constant error) reduced to about 90,000 pulses,
+/// noise off so that the consistency can be checked.
+const REDUCED: &str = r#"
+[flight]
+speed = 100.0
+height = 250.0
+run_in = 100.0
+[flight.area]
+length = 100.0
+width = 400.0
+cross_height = 350.0
+[buildings]
+count = 20
+area = [300.0, 300.0]
+[scanner]
+pulse_rate = 10000.0
+[noise]
+"#;
+
+fn simulate(dir: &Path, scenario: &Path, seed: &str) {
+    let out = alscal()
+        .args(["simulate", "--scenario"])
+        .arg(scenario)
+        .arg("--output")
+        .arg(dir)
+        .args(["--seed", seed])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("pulses") && text.contains("density"), "{text}");
+}
+
+fn read_csv(p: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+#[test]
+fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = tmp.path().join("s.toml");
+    std::fs::write(&scenario, REDUCED).unwrap();
+    let dir = tmp.path().join("out");
+    simulate(&dir, &scenario, "7");
+    for f in [
+        "trajectory.sbet",
+        "trajectory.csv",
+        "trajectory_truth.csv",
+        "measurements.alsm",
+        "measurements.csv",
+        "truth.las",
+        "truth.csv",
+        "observed.las",
+        "scenario.toml",
+        "truth.toml",
+        "summary.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["strip_count"], 5);
+    assert_eq!(summary["seed"], 7);
+    let (pulses, hits, misses) = (
+        summary["pulses"].as_u64().unwrap(),
+        summary["hits"].as_u64().unwrap(),
+        summary["misses"].as_u64().unwrap(),
+    );
+    assert_eq!(pulses, hits + misses);
+    assert!(hits > 50_000, "{hits}");
+    assert!(summary["roof_hits"].as_u64().unwrap() > 0);
+
+    // Consistency through the georef command: truth-rate navigation trajectory + measurements +
+    // truth.toml give the true points (ECEF in truth.csv) to 1 mm.
+    let check = dir.join("check.csv");
+    let out = alscal()
+        .arg("georef")
+        .arg("--trajectory")
+        .arg(dir.join("trajectory_truth.csv"))
+        .arg("--measurements")
+        .arg(dir.join("measurements.alsm"))
+        .arg("--system")
+        .arg(dir.join("truth.toml"))
+        .arg("--output")
+        .arg(&check)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let got = read_csv(&check);
+    let truth = read_csv(&dir.join("truth.csv"));
+    assert_eq!(got.len(), truth.len());
+    assert_eq!(got.len() as u64, hits);
+    let mut worst: f64 = 0.0;
+    for (g, t) in got.iter().zip(&truth) {
+        assert_eq!(g[0], t[0], "times match row by row");
+        let d: f64 = (1..4)
+            .map(|k| (g[k].parse::<f64>().unwrap() - t[k].parse::<f64>().unwrap()).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        worst = worst.max(d);
+    }
+    assert!(worst < 1e-3, "worst consistency error {worst} m");
+
+    // Same seed, same bytes.
+    let dir2 = tmp.path().join("out2");
+    simulate(&dir2, &scenario, "7");
+    for f in [
+        "measurements.alsm",
+        "trajectory.sbet",
+        "trajectory_truth.csv",
+        "truth.csv",
+        "summary.json",
+    ] {
+        assert!(
+            std::fs::read(dir.join(f)).unwrap() == std::fs::read(dir2.join(f)).unwrap(),
+            "{f} differs between two runs with the same seed"
+        );
+    }
+    let dir3 = tmp.path().join("out3");
+    simulate(&dir3, &scenario, "8");
+    assert!(
+        std::fs::read(dir.join("measurements.alsm")).unwrap() != std::fs::read(dir3.join("measurements.alsm")).unwrap()
+    );
+}
+
+#[test]
+fn unknown_scenario_key_is_a_one_line_error_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = tmp.path().join("bad.toml");
+    std::fs::write(&scenario, "[scanner]\npulse_rat = 100000\n").unwrap();
+    let dir = tmp.path().join("out");
+    let out = alscal()
+        .args(["simulate", "--quiet", "--scenario"])
+        .arg(&scenario)
+        .arg("--output")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml") && err.contains("pulse_rat"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!dir.exists());
+}
