@@ -213,14 +213,15 @@ fn terrain(scenario: &Scenario) -> Result<(Terrain, [f64; 2]), SimError> {
             generate(&spec, lat, lon, t.size, t.cell)?
         }
     };
+    let (x0, x1, y0, y1) = dem.extent();
+    let terrain = Terrain::new(dem).map_err(|m| SimError::scenario("terrain", m))?;
     let origin = match t.origin {
         Some(o) => o,
         None => {
-            let (x0, x1, y0, y1) = dem.extent();
-            [0.5 * (y0 + y1), 0.5 * (x0 + x1)]
+            let (lat, lon) = terrain.geodetic_of(0.5 * (x0 + x1), 0.5 * (y0 + y1));
+            [lat.to_degrees(), lon.to_degrees()]
         }
     };
-    let terrain = Terrain::new(dem).map_err(|m| SimError::scenario("terrain", m))?;
     Ok((terrain, origin))
 }
 

@@ -2,9 +2,10 @@
 //!
 //! # The surface
 //!
-//! The terrain is the bilinear interpolation of the DEM nodes in (longitude, latitude) with
-//! ellipsoidal heights ([`alscal_dem::grid`]). A point `P` (ECEF) is on it when
-//! `h(P) = H(λ(P), φ(P))`, with `(φ, λ, h)` the exact geodetic coordinates of `P`.
+//! The terrain is the bilinear interpolation of the DEM nodes in the DEM's horizontal
+//! coordinates — (longitude, latitude), or WGS 84 / UTM (easting, northing) — with ellipsoidal
+//! heights ([`alscal_dem::grid`]). A point `P` (ECEF) is on it when `h(P) = H(x(P), y(P))`, with
+//! `(φ, λ, h)` the exact geodetic coordinates of `P` and `(x, y)` their map coordinates.
 //!
 //! # Method
 //!
@@ -17,7 +18,7 @@
 //!    below 1 mm). The ray is clipped to where this lies within the DEM's height range widened
 //!    by 1 m (a margin a thousand times the approximation error).
 //! 2. **Path.** The clipped part, in pieces of at most 1.5 km, is mapped through exact
-//!    ECEF→geodetic at its ends and middle, and each of (column, row, h) is interpolated by the
+//!    ECEF→geodetic (→ UTM) at its ends and middle, and each of (column, row, h) is interpolated by the
 //!    quadratic through these three nodes. The quadratic's error is third order,
 //!    `≈ 0.2 L³/R²` = 16 µm for `L` = 1.5 km. A piece shorter than 100 m (the usual case: the
 //!    slab of a DEM with tens of metres of relief) uses the straight line between its exact ends,
@@ -39,6 +40,7 @@ use alscal_dem::generate::radii;
 use alscal_dem::{Crs, Dem};
 use alscal_model::frames::{Ecef, Vector};
 use alscal_model::geodesy::{ecef_to_geodetic, Geodetic};
+use alscal_model::utm::{from_utm, to_utm, UtmZone};
 use nalgebra::Vector3;
 
 /// Margin added above and below the DEM's height range when clipping the ray, metres.
@@ -50,10 +52,20 @@ const LINEAR_PIECE: f64 = 100.0;
 /// Newton stops when the ray point is this close to the surface in height, metres.
 const REFINE_TOL: f64 = 1e-5;
 
-/// A geographic DEM prepared for ray casting.
+/// How the DEM's horizontal coordinates follow from latitude and longitude.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Horizontal {
+    /// Longitude, latitude in degrees.
+    Geographic,
+    /// WGS 84 / UTM easting, northing (Krüger series, `alscal_model::utm`).
+    Utm(UtmZone),
+}
+
+/// A DEM (geographic, or projected in WGS 84 / UTM) prepared for ray casting.
 #[derive(Clone, Debug)]
 pub struct Terrain {
     dem: Dem,
+    horizontal: Horizontal,
     h_min: f64,
     h_max: f64,
 }
@@ -68,15 +80,37 @@ pub struct TerrainHit {
 }
 
 impl Terrain {
-    /// Prepares a DEM; it must be geographic (longitude/latitude degrees) with valid heights.
+    /// Prepares a DEM: geographic (longitude/latitude degrees), or projected in WGS 84 / UTM
+    /// (EPSG 32601–32660, 32701–32760); it must have valid heights.
     pub fn new(dem: Dem) -> Result<Self, String> {
-        if let Crs::Projected { epsg } = dem.georeference.crs {
-            return Err(format!(
-                "the simulator needs a geographic DEM (longitude/latitude); this one is projected (EPSG:{epsg})"
-            ));
-        }
+        let horizontal = match dem.georeference.crs {
+            Crs::Geographic { .. } => Horizontal::Geographic,
+            Crs::Projected { epsg } => Horizontal::Utm(UtmZone::from_epsg(epsg as u32).ok_or_else(|| {
+                format!("the simulator reads geographic or WGS 84 / UTM DEMs; this one is projected in EPSG:{epsg}")
+            })?),
+        };
         let (h_min, h_max) = dem.grid.min_max().ok_or("the DEM has no valid height")?;
-        Ok(Self { dem, h_min, h_max })
+        Ok(Self {
+            dem,
+            horizontal,
+            h_min,
+            h_max,
+        })
+    }
+    /// The DEM's horizontal coordinates of geodetic latitude and longitude (radians).
+    #[inline]
+    pub fn map_coordinates(&self, lat: f64, lon: f64) -> (f64, f64) {
+        match self.horizontal {
+            Horizontal::Geographic => (lon.to_degrees(), lat.to_degrees()),
+            Horizontal::Utm(z) => to_utm(lat, lon, z),
+        }
+    }
+    /// Geodetic latitude and longitude (radians) of the DEM's horizontal coordinates.
+    pub fn geodetic_of(&self, x: f64, y: f64) -> (f64, f64) {
+        match self.horizontal {
+            Horizontal::Geographic => (y.to_radians(), x.to_radians()),
+            Horizontal::Utm(z) => from_utm(x, y, z),
+        }
     }
     /// The DEM.
     pub fn dem(&self) -> &Dem {
@@ -89,7 +123,8 @@ impl Terrain {
     /// The interpolated height at geodetic latitude and longitude (radians).
     #[inline]
     pub fn height(&self, lat: f64, lon: f64) -> Option<f64> {
-        self.dem.height_at(lon.to_degrees(), lat.to_degrees())
+        let (x, y) = self.map_coordinates(lat, lon);
+        self.dem.height_at(x, y)
     }
 
     /// The first hit of `P(s) = o + s·u` (ECEF, `u` unit) with the surface for `s` in
@@ -181,7 +216,8 @@ impl Terrain {
     #[inline]
     fn grid_point(&self, o: &Vector3<f64>, u: &Vector3<f64>, s: f64) -> [f64; 3] {
         let g = ecef_to_geodetic(&Vector::<Ecef>::from_raw(o + u * s));
-        let (c, r) = self.dem.grid_coords(g.lon.to_degrees(), g.lat.to_degrees());
+        let (x, y) = self.map_coordinates(g.lat, g.lon);
+        let (c, r) = self.dem.grid_coords(x, y);
         [c, r, g.height]
     }
 

@@ -198,3 +198,23 @@ fn random_walk_and_gauss_markov_drifts_and_noise_run_and_perturb() {
         assert!(rms > 0.01 && rms < 3.0, "{model:?} rms {rms}");
     }
 }
+
+#[test]
+fn projected_utm_dem_scene_hits_the_interpolated_dem() {
+    // The HELIOS++ Heidelberg DEM: UTM 32N, 25 m cells, 34–581 m.
+    let mut s = small();
+    s.terrain.kind = TerrainKind::Geotiff;
+    s.terrain.path = Some(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/helios/dem_hd.tif").into());
+    s.buildings.count = 3;
+    let (sim, records) = run(&s);
+    let [lat, lon] = sim.scenario.terrain.origin.unwrap();
+    assert!((lat - 49.4).abs() < 0.2 && (lon - 8.7).abs() < 0.3, "{lat} {lon}");
+    assert!(records.len() > 10_000);
+    let mut worst: f64 = 0.0;
+    for r in records.iter().filter(|r| r.surface == SurfaceClass::Ground) {
+        let g = ecef_to_geodetic(&Vector::<Ecef>::from_raw(Vector3::from(r.truth)));
+        let h = sim.scene.terrain.height(g.lat, g.lon).unwrap();
+        worst = worst.max((g.height - h).abs());
+    }
+    assert!(worst < 1e-3, "{worst}");
+}
