@@ -4,6 +4,8 @@
 //! work (time-varying INS errors, a realistic flight over a DEM, interpolation errors of
 //! section 2.2), to produce ground truth for calibration and uncertainty.
 #![warn(missing_docs)]
+// Validation is written `!(x > 0.0)` on purpose: a NaN fails it, where `x <= 0.0` would let it through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod error;
 pub mod flight;
