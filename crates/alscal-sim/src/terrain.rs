@@ -33,8 +33,12 @@
 //!    `|g| < 10 µm`. The returned point therefore lies on the interpolated DEM to 10 µm by
 //!    construction, which the tests check independently by converting the hit back.
 //!
-//! The first-hit logic is exact for the piecewise-quadratic path; it can differ from the exact
-//! path's only for rays that graze the surface within a few micrometres.
+//! The cells are those under the chord of each piece's (column, row) path; the quadratic departs
+//! from its chord sideways by at most `L² tan φ / (8R)` (5 cm for a 1.5 km piece at 49°, under 1 mm for
+//! the usual sub-100 m pieces), so a crossing within that distance of a cell border may be found
+//! on the neighbouring cell's patch extended by that much; the refinement then puts the hit on the
+//! true surface. The first hit can therefore differ from the exact one only for rays that graze the
+//! surface or a cell border within that margin.
 
 use alscal_dem::generate::radii;
 use alscal_dem::{Crs, Dem};
