@@ -19,6 +19,8 @@
 use crate::error::SimError;
 use crate::scenario::{HeightReference, Scenario};
 use crate::scene::Scene;
+#[cfg(test)]
+use alscal_model::rotation::RollPitchYaw;
 use alscal_model::trajectory::{Trajectory, TrajectorySample};
 use rand::Rng;
 use rand_distr::StandardNormal;
@@ -483,4 +485,148 @@ pub fn fly(
         trajectory: Trajectory::new(samples)?,
         strips: strips_timed,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{StripSpec, TerrainKind};
+    use crate::scene::LocalFrame;
+    use crate::terrain::Terrain;
+    use alscal_dem::generate::{generate, TerrainSpec};
+    use rand::SeedableRng;
+
+    fn flat_scene(height: f64) -> Scene {
+        let dem = generate(&TerrainSpec::Flat { height }, 45.0, 7.0, [6000.0, 6000.0], 20.0).unwrap();
+        Scene::new(
+            LocalFrame::new(45f64.to_radians(), 7f64.to_radians()),
+            Terrain::new(dem).unwrap(),
+            &[],
+        )
+        .unwrap()
+    }
+
+    fn calm() -> Scenario {
+        let mut s = Scenario::default();
+        s.terrain.kind = TerrainKind::Flat;
+        let d = &mut s.dynamics;
+        d.roll_sigma = 0.0;
+        d.pitch_sigma = 0.0;
+        d.heading_sigma = 0.0;
+        d.altitude_sigma = 0.0;
+        d.lateral_sigma = 0.0;
+        s
+    }
+
+    #[test]
+    fn area_plan_follows_overlap_alternates_and_adds_the_cross_strip() {
+        let scene = flat_scene(100.0);
+        let s = Scenario::default();
+        let strips = plan(&s, &scene).unwrap();
+        // Swath at 600 m with 60°: 692.8 m; 50 % overlap: 346.4 m spacing; 900 m → 4 strips.
+        let parallel: Vec<_> = strips.iter().filter(|s| !s.cross).collect();
+        assert_eq!(parallel.len(), 4);
+        let spacing = parallel[1].start[0] - parallel[0].start[0];
+        assert!(
+            (spacing - 2.0 * 600.0 * 30f64.to_radians().tan() * 0.5).abs() < 1e-9,
+            "{spacing}"
+        );
+        for (i, p) in parallel.iter().enumerate() {
+            assert!((p.length() - 1000.0).abs() < 1e-9);
+            assert_eq!(p.direction()[1].signum(), if i % 2 == 0 { 1.0 } else { -1.0 });
+            // Above ground: the flat terrain is at 100 m.
+            assert!((p.height - 700.0).abs() < 1e-9);
+        }
+        let cross: Vec<_> = strips.iter().filter(|s| s.cross).collect();
+        assert_eq!(cross.len(), 1);
+        assert!(cross[0].direction()[0].abs() > 0.999 && (cross[0].height - 1000.0).abs() < 1e-9);
+        let ids: Vec<u16> = strips.iter().map(|s| s.id).collect();
+        assert_eq!(ids, (1..=5).collect::<Vec<u16>>());
+    }
+
+    #[test]
+    fn explicit_strips_over_the_ellipsoid_and_extra_altitudes() {
+        let scene = flat_scene(100.0);
+        let mut s = Scenario::default();
+        s.flight.height_reference = HeightReference::Ellipsoid;
+        s.flight.strips = vec![
+            StripSpec {
+                start: [0.0, 0.0],
+                end: [500.0, 0.0],
+                height: Some(1200.0),
+            },
+            StripSpec {
+                start: [500.0, 200.0],
+                end: [0.0, 200.0],
+                height: None,
+            },
+        ];
+        let strips = plan(&s, &scene).unwrap();
+        assert_eq!(strips.len(), 2);
+        assert_eq!(strips[0].height, 1200.0);
+        assert_eq!(strips[1].height, 600.0);
+        let mut s = Scenario::default();
+        s.flight.altitudes = vec![900.0];
+        s.flight.area.cross_strips = 0;
+        let strips = plan(&s, &scene).unwrap();
+        assert_eq!(strips.len(), 8);
+        assert!((strips[4].height - 1000.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn calm_flight_crabs_into_the_wind_at_constant_speed_and_times_the_strips() {
+        let scene = flat_scene(0.0);
+        let mut s = calm();
+        s.dynamics.wind_speed = 10.0;
+        s.dynamics.wind_from = 270.0; // from the west, the strips fly north and south
+        s.dynamics.pitch_trim = 0.0;
+        let strips = plan(&s, &scene).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let f = fly(&s, &scene, &strips, &mut rng).unwrap();
+        assert_eq!(f.strips.len(), strips.len());
+        for t in &f.strips {
+            // Each strip takes length / speed, and scanning happens only within it.
+            assert!((t.end_time - t.start_time - t.strip.length() / 60.0).abs() < 1e-9);
+            let mid = 0.5 * (t.start_time + t.end_time);
+            let a = RollPitchYaw::from_matrix(&f.trajectory.interpolate(mid).unwrap().attitude.m);
+            if !t.strip.cross {
+                // Crab: the nose points into the wind by asin(w / v_air), with v_air = √(v² + w²)
+                // here: heading atan2(−w, ±v) for a northbound / southbound ground track.
+                let north = t.strip.direction()[1] > 0.0;
+                let expected = if north {
+                    (-10.0f64).atan2(60.0)
+                } else {
+                    (-10.0f64).atan2(-60.0)
+                };
+                assert!(
+                    alscal_model::geodesy::wrap_pi(a.yaw - expected).abs() < 1e-3,
+                    "{} {}",
+                    a.yaw,
+                    expected
+                );
+                assert!(a.roll.abs() < 1e-9 && a.pitch.abs() < 1e-9);
+            }
+        }
+        // Constant ground speed along the whole flight, turns included (consecutive epochs).
+        let sm = f.trajectory.samples();
+        let frame = scene.frame;
+        let en = |i: usize| frame.latlon_to_en(sm[i].lat, sm[i].lon);
+        for i in (1..sm.len()).step_by(97) {
+            let (a, b) = (en(i - 1), en(i));
+            let v = (b.0 - a.0).hypot(b.1 - a.1) / (sm[i].time - sm[i - 1].time);
+            assert!((v - 60.0).abs() < 0.6, "speed {v} at {}", sm[i].time);
+        }
+        // Turns bank: somewhere between strips the roll exceeds 10°.
+        assert!(sm.iter().any(|s| s.roll.abs() > 10f64.to_radians()));
+    }
+
+    #[test]
+    fn turbulence_has_the_asked_sigma() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut t = Turbulence::new(0.5, 2.0, 1e-3, &mut rng);
+        // 2000 correlation times: the sample σ is within a few % of 0.5.
+        let n = 4_000_000;
+        let var = (0..n).map(|_| t.next(&mut rng).powi(2)).sum::<f64>() / n as f64;
+        assert!((var.sqrt() - 0.5).abs() < 0.04, "{}", var.sqrt());
+    }
 }

@@ -792,6 +792,19 @@ mod tests {
     }
 
     #[test]
+    fn the_documented_scenario_is_the_default() {
+        // docs/simulator.md lists every key with its default: that block must parse (no unknown
+        // or misspelt key) into the built-in default scenario.
+        let doc = include_str!("../../../docs/simulator.md");
+        let start = doc.find("```toml\nseed = 42").expect("the scenario block") + "```toml\n".len();
+        let block = &doc[start..start + doc[start..].find("```").unwrap()];
+        let mut s = Scenario::from_toml_str(block, Path::new("docs/simulator.md")).unwrap();
+        assert_eq!(s.terrain.origin, Some([49.41, 8.69]));
+        s.terrain.origin = None;
+        assert_eq!(s, Scenario::default());
+    }
+
+    #[test]
     fn present_errors_table_zeroes_what_it_omits() {
         let s = Scenario::from_toml_str("[errors]\nboresight = [0.1, 0.0, 0.0]\n", Path::new("x.toml")).unwrap();
         assert_eq!(s.errors.0[Param::BoresightRoll], 0.1);

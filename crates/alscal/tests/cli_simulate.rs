@@ -119,6 +119,18 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
     }
     assert!(worst < 1e-3, "worst consistency error {worst} m");
 
+    // The recorded trajectory reads back the same from SBET and CSV, at the INS rate (200 Hz).
+    let sbet = alscal_formats::trajectory::read_trajectory(dir.join("trajectory.sbet")).unwrap();
+    let csv = alscal_formats::trajectory::read_trajectory(dir.join("trajectory.csv")).unwrap();
+    assert_eq!(sbet.len(), csv.len());
+    let (t0, t1) = sbet.span();
+    assert!(((sbet.len() - 1) as f64 / (t1 - t0) - 200.0).abs() < 0.1);
+    for (a, b) in sbet.samples().iter().zip(csv.samples()) {
+        // Degrees in CSV round-trip to 1e-15 relative; 1e-12 rad is 6 µm.
+        assert!((a.lat - b.lat).abs() < 1e-12 && (a.lon - b.lon).abs() < 1e-12 && (a.height - b.height).abs() < 1e-9);
+        assert!(alscal_model::geodesy::wrap_pi(a.heading - b.heading).abs() < 1e-12);
+    }
+
     // Same seed, same bytes.
     let dir2 = tmp.path().join("out2");
     simulate(&dir2, &scenario, "7");
