@@ -14,7 +14,8 @@
 //! deviation and an altitude variation; heading = the air-velocity direction (crab into the wind,
 //! exact from the wind triangle) plus turbulence; roll = the coordinated-turn bank
 //! `atan(v² κ / g)` plus turbulence; pitch = trim + climb angle + turbulence. Turbulence is
-//! second-order Gauss–Markov noise (two cascaded first-order filters, scaled to the asked σ).
+//! third-order Gauss–Markov noise (white noise through three cascaded first-order filters, scaled
+//! to the asked σ).
 
 use crate::error::SimError;
 use crate::scenario::{HeightReference, Scenario};
@@ -319,36 +320,55 @@ impl Piece {
     }
 }
 
-/// Second-order Gauss–Markov noise at step `dt` with stationary σ `sigma` and correlation time `tau`.
+/// Smooth Gauss–Markov turbulence at step `dt` with stationary σ `sigma`: white noise through
+/// three cascaded first-order low-pass filters of time constant `tau` (third order: the process and
+/// its first two derivatives are continuous, so interpolating it between 200 Hz epochs errs by
+/// micrometres, as real aircraft motion does). The gain is set from the cascade's impulse response,
+/// `σ² = g² Σ hₖ²`, and the state is warmed up for 10 τ so that it starts stationary.
 struct Turbulence {
     a: f64,
-    drive: f64,
     gain: f64,
-    x: f64,
-    y: f64,
+    s: [f64; 3],
 }
 
 impl Turbulence {
     fn new(sigma: f64, tau: f64, dt: f64, rng: &mut impl Rng) -> Self {
         let a = (-dt / tau).exp();
-        // First stage: stationary AR(1) with σ; second: y ← a y + (1 − a) x, whose variance is
-        // σ² (1 + a²)/(1 + a)²; `gain` restores σ.
-        let drive = sigma * (1.0 - a * a).sqrt();
-        let gain = (1.0 + a) / (1.0 + a * a).sqrt();
-        let x: f64 = sigma * rng.sample::<f64, _>(StandardNormal);
-        Self {
+        let mut t = Self {
             a,
-            drive,
-            gain,
-            x,
-            y: x / gain,
+            gain: 0.0,
+            s: [0.0; 3],
+        };
+        if sigma == 0.0 {
+            return t;
         }
+        // Impulse response of the cascade, summed in squares until it has decayed (40 τ).
+        let steps = ((40.0 * tau / dt).ceil() as usize).clamp(100, 5_000_000);
+        let mut h = [1.0, 0.0, 0.0];
+        let mut sum = 0.0;
+        for _ in 0..steps {
+            h[1] = a * h[1] + (1.0 - a) * h[0];
+            h[2] = a * h[2] + (1.0 - a) * h[1];
+            sum += h[2] * h[2];
+            h[0] *= a;
+        }
+        t.gain = sigma / sum.sqrt();
+        let warm = ((10.0 * tau / dt).ceil() as usize).min(1_000_000);
+        for _ in 0..warm {
+            t.next(rng);
+        }
+        t
     }
     fn next(&mut self, rng: &mut impl Rng) -> f64 {
+        if self.gain == 0.0 {
+            return 0.0;
+        }
         let w: f64 = rng.sample(StandardNormal);
-        self.x = self.a * self.x + self.drive * w;
-        self.y = self.a * self.y + (1.0 - self.a) * self.x;
-        self.y * self.gain
+        let a = self.a;
+        self.s[0] = a * self.s[0] + w;
+        self.s[1] = a * self.s[1] + (1.0 - a) * self.s[0];
+        self.s[2] = a * self.s[2] + (1.0 - a) * self.s[1];
+        self.s[2] * self.gain
     }
 }
 
@@ -624,7 +644,7 @@ mod tests {
     fn turbulence_has_the_asked_sigma() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let mut t = Turbulence::new(0.5, 2.0, 1e-3, &mut rng);
-        // 2000 correlation times: the sample σ is within a few % of 0.5.
+        // 2000 time constants: the sample σ is within a few % of 0.5.
         let n = 4_000_000;
         let var = (0..n).map(|_| t.next(&mut rng).powi(2)).sum::<f64>() / n as f64;
         assert!((var.sqrt() - 0.5).abs() < 0.04, "{}", var.sqrt());

@@ -289,9 +289,9 @@ impl Default for FlightConfig {
     }
 }
 
-/// `[dynamics]`: the aircraft's motion about the plan. Turbulence is second-order
-/// Gauss–Markov noise (two cascaded first-order filters) with the given standard deviation
-/// and correlation time.
+/// `[dynamics]`: the aircraft's motion about the plan. Turbulence is third-order Gauss–Markov
+/// noise (three cascaded first-order filters of the given time constant) with the given standard
+/// deviation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsConfig {
@@ -307,15 +307,15 @@ pub struct DynamicsConfig {
     pub pitch_sigma: f64,
     /// Heading turbulence σ, degrees.
     pub heading_sigma: f64,
-    /// Attitude turbulence correlation time, s.
+    /// Attitude turbulence filter time constant, s.
     pub attitude_tau: f64,
     /// Altitude variation σ, metres.
     pub altitude_sigma: f64,
-    /// Altitude variation correlation time, s.
+    /// Altitude variation filter time constant, s.
     pub altitude_tau: f64,
     /// Cross-track deviation σ, metres.
     pub lateral_sigma: f64,
-    /// Cross-track deviation correlation time, s.
+    /// Cross-track deviation filter time constant, s.
     pub lateral_tau: f64,
 }
 

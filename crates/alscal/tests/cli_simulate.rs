@@ -87,37 +87,43 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
     assert!(hits > 50_000, "{hits}");
     assert!(summary["roof_hits"].as_u64().unwrap() > 0);
 
-    // Consistency through the georef command: truth-rate navigation trajectory + measurements +
-    // truth.toml give the true points (ECEF in truth.csv) to 1 mm.
-    let check = dir.join("check.csv");
-    let out = alscal()
-        .arg("georef")
-        .arg("--trajectory")
-        .arg(dir.join("trajectory_truth.csv"))
-        .arg("--measurements")
-        .arg(dir.join("measurements.alsm"))
-        .arg("--system")
-        .arg(dir.join("truth.toml"))
-        .arg("--output")
-        .arg(&check)
-        .arg("--quiet")
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let got = read_csv(&check);
+    // Consistency through the georef command: the truth-rate navigation trajectory (the contract)
+    // and, with the noise off, the recorded 200 Hz SBET too (its interpolation error is tens of
+    // micrometres) + measurements + truth.toml give the true points (ECEF in truth.csv) to 1 mm.
     let truth = read_csv(&dir.join("truth.csv"));
-    assert_eq!(got.len(), truth.len());
-    assert_eq!(got.len() as u64, hits);
-    let mut worst: f64 = 0.0;
-    for (g, t) in got.iter().zip(&truth) {
-        assert_eq!(g[0], t[0], "times match row by row");
-        let d: f64 = (1..4)
-            .map(|k| (g[k].parse::<f64>().unwrap() - t[k].parse::<f64>().unwrap()).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        worst = worst.max(d);
+    for (trajectory, name) in [
+        ("trajectory_truth.csv", "check_truth.csv"),
+        ("trajectory.sbet", "check_sbet.csv"),
+    ] {
+        let check = dir.join(name);
+        let out = alscal()
+            .arg("georef")
+            .arg("--trajectory")
+            .arg(dir.join(trajectory))
+            .arg("--measurements")
+            .arg(dir.join("measurements.alsm"))
+            .arg("--system")
+            .arg(dir.join("truth.toml"))
+            .arg("--output")
+            .arg(&check)
+            .arg("--quiet")
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let got = read_csv(&check);
+        assert_eq!(got.len(), truth.len());
+        assert_eq!(got.len() as u64, hits);
+        let mut worst: f64 = 0.0;
+        for (g, t) in got.iter().zip(&truth) {
+            assert_eq!(g[0], t[0], "times match row by row");
+            let d: f64 = (1..4)
+                .map(|k| (g[k].parse::<f64>().unwrap() - t[k].parse::<f64>().unwrap()).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            worst = worst.max(d);
+        }
+        assert!(worst < 1e-3, "{trajectory}: worst consistency error {worst} m");
     }
-    assert!(worst < 1e-3, "worst consistency error {worst} m");
 
     // The recorded trajectory reads back the same from SBET and CSV, at the INS rate (200 Hz).
     let sbet = alscal_formats::trajectory::read_trajectory(dir.join("trajectory.sbet")).unwrap();
