@@ -233,7 +233,7 @@ pub struct AreaConfig {
     pub side_overlap: f64,
     /// Fly every other strip in the opposite direction.
     pub alternate: bool,
-    /// Number of cross strips (perpendicular, through the centre) after the parallel ones.
+    /// Number of cross strips (perpendicular, through the centre, `width` + half a swath long) after the parallel ones.
     pub cross_strips: usize,
     /// Flying height of the cross strips (metres, `flight.height_reference`); default `flight.height`.
     pub cross_height: Option<f64>,

@@ -218,3 +218,20 @@ fn projected_utm_dem_scene_hits_the_interpolated_dem() {
     }
     assert!(worst < 1e-3, "{worst}");
 }
+
+#[test]
+fn misses_are_counted_not_dropped_silently() {
+    // 250 m above ground with a 60° field of view: slant ranges reach 289 m; a 270 m maximum
+    // range loses the swath edges.
+    let mut s = small();
+    s.scanner.max_range = 270.0;
+    let sim = Simulation::prepare(&s).unwrap();
+    let mut records = Vec::new();
+    let summary = sim.run(&mut records, &mut |_| {}).unwrap();
+    assert!(summary.misses > 1000, "{}", summary.misses);
+    assert_eq!(summary.pulses, summary.hits + summary.misses);
+    assert_eq!(summary.hits as usize, records.len());
+    assert!(records.iter().all(|r| r.range < 270.0));
+    let per_strip: u64 = summary.strips.iter().map(|s| s.pulses - s.hits).sum();
+    assert_eq!(per_strip, summary.misses);
+}
