@@ -312,20 +312,38 @@ impl Scene {
     /// Builds the scene; buildings stand on the terrain (walls from 1 m below the lowest ground
     /// under the footprint, eaves `wall_height` above the highest).
     pub fn new(frame: LocalFrame, terrain: Terrain, specs: &[BuildingSpec]) -> Result<Self, String> {
+        Self::with_optional(frame, terrain, specs, &[]).map(|(s, _)| s)
+    }
+
+    /// As [`Scene::new`], with `optional` buildings that are left out (and counted) where they
+    /// would stand outside the DEM or on nodata; the `required` ones are an error there.
+    pub fn with_optional(
+        frame: LocalFrame,
+        terrain: Terrain,
+        required: &[BuildingSpec],
+        optional: &[BuildingSpec],
+    ) -> Result<(Self, usize), String> {
         let mut buildings = Vec::new();
         let mut faces = Vec::new();
         let mut tris = Vec::new();
-        for (bi, spec) in specs.iter().enumerate() {
-            let b = build(&frame, &terrain, spec, bi as u32, &mut faces, &mut tris)?;
-            buildings.push(b);
+        let mut skipped = 0;
+        for (k, spec) in required.iter().chain(optional).enumerate() {
+            match build(&frame, &terrain, spec, buildings.len() as u32, &mut faces, &mut tris) {
+                Ok(b) => buildings.push(b),
+                Err(_) if k >= required.len() => skipped += 1,
+                Err(e) => return Err(e),
+            }
         }
-        Ok(Self {
-            frame,
-            terrain,
-            buildings,
-            faces,
-            bvh: Bvh::build(tris),
-        })
+        Ok((
+            Self {
+                frame,
+                terrain,
+                buildings,
+                faces,
+                bvh: Bvh::build(tris),
+            },
+            skipped,
+        ))
     }
 
     /// The first hit of the pulse leaving `o` along the unit vector `u` (both ECEF) within `max_range`.

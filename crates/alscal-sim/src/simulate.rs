@@ -154,6 +154,8 @@ pub struct Summary {
     pub density: f64,
     /// Buildings in the scene.
     pub buildings: usize,
+    /// Random buildings left out (outside the DEM or on nodata).
+    pub buildings_skipped: usize,
     /// Their triangles.
     pub triangles: usize,
     /// Truth trajectory epochs.
@@ -176,6 +178,8 @@ pub struct Simulation {
     pub truth_system: SystemModel,
     /// Nominal installation without errors: what `observed.las` is georeferenced with.
     pub nominal_system: SystemModel,
+    /// Random buildings left out because they would stand outside the DEM or on nodata.
+    pub buildings_skipped: usize,
 }
 
 fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -225,8 +229,8 @@ fn terrain(scenario: &Scenario) -> Result<(Terrain, [f64; 2]), SimError> {
     Ok((terrain, origin))
 }
 
-/// The buildings: the explicit list, then `count` random ones (seeded, not overlapping).
-fn buildings(scenario: &Scenario, rng: &mut impl Rng) -> Vec<BuildingSpec> {
+/// The buildings: the explicit list, then `count` random ones (seeded, not overlapping): `(explicit, random)`.
+fn buildings(scenario: &Scenario, rng: &mut impl Rng) -> (Vec<BuildingSpec>, Vec<BuildingSpec>) {
     let b = &scenario.buildings;
     let mut out = b.list.clone();
     let mut tries = 0;
@@ -265,7 +269,8 @@ fn buildings(scenario: &Scenario, rng: &mut impl Rng) -> Vec<BuildingSpec> {
         });
         placed += 1;
     }
-    out
+    let random = out.split_off(b.list.len());
+    (out, random)
 }
 
 /// The nominal installation of the scenario, without errors.
@@ -291,8 +296,10 @@ impl Simulation {
         let (terrain, origin) = terrain(&scenario)?;
         scenario.terrain.origin = Some(origin);
         let frame = LocalFrame::new(origin[0].to_radians(), origin[1].to_radians());
-        let specs = buildings(&scenario, &mut rng(scenario.seed, STREAM_BUILDINGS));
-        let scene = Scene::new(frame, terrain, &specs).map_err(|m| SimError::scenario("buildings", m))?;
+        let (explicit, random) = buildings(&scenario, &mut rng(scenario.seed, STREAM_BUILDINGS));
+        // Random buildings that would stand outside the DEM or on nodata are left out (counted).
+        let (scene, buildings_skipped) = Scene::with_optional(frame, terrain, &explicit, &random)
+            .map_err(|m| SimError::scenario("buildings.list", m))?;
         let strips = plan(&scenario, &scene)?;
         let flight = fly(&scenario, &scene, &strips, &mut rng(scenario.seed, STREAM_DYNAMICS))?;
         // Time-varying errors change in the middle of each turn (the first segment starts with the flight).
@@ -320,6 +327,7 @@ impl Simulation {
             navigation,
             truth_system,
             nominal_system: nominal,
+            buildings_skipped,
         })
     }
 
@@ -419,6 +427,7 @@ impl Simulation {
                 0.0
             },
             buildings: self.scene.buildings.len(),
+            buildings_skipped: self.buildings_skipped,
             triangles: self.scene.triangle_count(),
             truth_epochs: self.flight.trajectory.len(),
             recorded_epochs: self.navigation.recorded.len(),

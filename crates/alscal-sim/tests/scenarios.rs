@@ -96,8 +96,17 @@ fn geotiff_dem_scene_hits_the_interpolated_dem() {
     let mut s = small();
     s.terrain.kind = TerrainKind::Geotiff;
     s.terrain.path = Some(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/dem/dem-hills.tiff").into());
-    s.buildings.count = 0;
+    // Random buildings over an area larger than the DEM (2.6 × 2.2 km, with nodata): those outside
+    // or on nodata are left out and counted, not an error.
+    s.buildings.count = 60;
+    s.buildings.area = [3600.0, 3200.0];
     let (sim, records) = run(&s);
+    assert_eq!(sim.scene.buildings.len() + sim.buildings_skipped, 60);
+    assert!(
+        sim.buildings_skipped > 0 && !sim.scene.buildings.is_empty(),
+        "{}",
+        sim.buildings_skipped
+    );
     // The origin defaults to the DEM's centre (README: origin −87.509, 39.432, 333 × 218 cells of ~9 m).
     let [lat, lon] = sim.scenario.terrain.origin.unwrap();
     assert!(
@@ -106,8 +115,7 @@ fn geotiff_dem_scene_hits_the_interpolated_dem() {
     );
     assert!(records.len() > 10_000);
     let mut worst: f64 = 0.0;
-    for r in &records {
-        assert_eq!(r.surface, SurfaceClass::Ground);
+    for r in records.iter().filter(|r| r.surface == SurfaceClass::Ground) {
         let g = ecef_to_geodetic(&Vector::<Ecef>::from_raw(Vector3::from(r.truth)));
         let h = sim.scene.terrain.height(g.lat, g.lon).unwrap();
         assert!((138.0..=168.5).contains(&h));
