@@ -365,23 +365,31 @@ impl Simulation {
         let mut cells = std::collections::HashSet::new();
         let mut done = 0u64;
         for batch in jobs.chunks(BATCH) {
-            let results: Vec<(Vec<PulseRecord>, Counts)> = batch
+            // Each chunk also lists the 10 m cells its returns fall in (sorted, unique), for the density.
+            type ChunkResult = (Vec<PulseRecord>, Counts, Vec<(i64, i64)>);
+            let results: Vec<ChunkResult> = batch
                 .par_iter()
                 .map(|job| {
                     let mut out = Vec::with_capacity(job.count);
                     let c = kernel.run(job, &mut out);
-                    (out, c)
+                    let mut cell_list: Vec<(i64, i64)> = out
+                        .iter()
+                        .map(|r| {
+                            let p = self.scene.frame.to_local(&Vector3::from(r.truth));
+                            ((p.x / 10.0).floor() as i64, (p.y / 10.0).floor() as i64)
+                        })
+                        .collect();
+                    cell_list.sort_unstable();
+                    cell_list.dedup();
+                    (out, c, cell_list)
                 })
                 .collect();
-            for (job, (records, c)) in batch.iter().zip(results) {
+            for (job, (records, c, cell_list)) in batch.iter().zip(results) {
                 sink.write(&records)?;
                 totals.add(&c);
                 per_strip[job.strip].0 += c.pulses;
                 per_strip[job.strip].1 += c.hits;
-                for r in &records {
-                    let p = self.scene.frame.to_local(&Vector3::from(r.truth));
-                    cells.insert(((p.x / 10.0).floor() as i64, (p.y / 10.0).floor() as i64));
-                }
+                cells.extend(cell_list);
                 done += job.count as u64;
                 progress(done);
             }
