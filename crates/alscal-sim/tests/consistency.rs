@@ -81,6 +81,36 @@ fn measurements_truth_trajectory_and_truth_system_reproduce_the_truth() {
 }
 
 #[test]
+fn large_errors_and_a_rotated_mounting_are_inverted_exactly_too() {
+    // Errors far beyond calibration size (0.5° boresight, 2 ms clock offset, 1 m GNSS bias, 500 ppm)
+    // and a mounting with every angle non-zero: any first-order shortcut in the inversion would
+    // show as centimetres to metres here.
+    let mut s = small();
+    s.system.reference = Reference::Antenna;
+    s.system.mounting = [1.5, -2.0, 3.0];
+    s.errors = alscal_sim::scenario::ErrorsConfig::default_scenario();
+    let e = &mut s.errors.0;
+    use alscal_model::params::Param;
+    e[Param::BoresightRoll] = 0.5;
+    e[Param::BoresightPitch] = -0.4;
+    e[Param::BoresightYaw] = 0.6;
+    e[Param::InsAttitudeD] = 0.2;
+    e[Param::TimeOffset] = 0.002;
+    e[Param::GnssBiasD] = 1.0;
+    e[Param::RangeScalePpm] = 500.0;
+    e[Param::ScanAngleScalePpm] = -800.0;
+    e[Param::ScanPlaneTilt] = 0.1;
+    let (sim, records) = run(&s);
+    let traj = Trajectory::new(sim.navigation.truth_rate.clone().unwrap()).unwrap();
+    let worst = worst_error(&traj, &sim, &records);
+    assert!(worst < 1e-3, "worst consistency error {worst} m");
+    eprintln!(
+        "large errors: worst consistency error {worst:.3e} m over {} returns",
+        records.len()
+    );
+}
+
+#[test]
 fn recorded_trajectory_at_the_truth_rate_reproduces_the_truth_and_sparser_rates_show_interpolation_error() {
     let mut s = small();
     s.navigation.ins_rate = s.navigation.truth_rate;
