@@ -131,9 +131,10 @@ pub enum RoofKind {
     Hipped,
 }
 
-/// One explicitly placed building (`[[buildings.list]]`).
+/// One explicitly placed building (`[[buildings.list]]`; keys left out take the values of
+/// [`BuildingSpec::default`]: a 20 m × 12 m gabled house at the origin).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct BuildingSpec {
     /// Footprint centre `[east, north]`, metres from the scene origin.
     pub centre: [f64; 2],
@@ -148,8 +149,21 @@ pub struct BuildingSpec {
     /// Roof shape.
     pub roof: RoofKind,
     /// Ridge height above the eaves (ignored for flat roofs), metres.
-    #[serde(default)]
     pub roof_height: f64,
+}
+
+impl Default for BuildingSpec {
+    fn default() -> Self {
+        Self {
+            centre: [0.0, 0.0],
+            length: 20.0,
+            width: 12.0,
+            azimuth: 0.0,
+            wall_height: 6.0,
+            roof: RoofKind::Gabled,
+            roof_height: 3.0,
+        }
+    }
 }
 
 /// `[buildings]`: random buildings in an area, plus an explicit list.
@@ -202,17 +216,27 @@ pub enum HeightReference {
     Ellipsoid,
 }
 
-/// One explicit strip (`[[flight.strips]]`).
+/// One explicit strip (`[[flight.strips]]`; keys left out take the values of
+/// [`StripSpec::default`]: 1 km northwards through the origin at `flight.height`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct StripSpec {
     /// Start `[east, north]`, metres from the scene origin.
     pub start: [f64; 2],
     /// End `[east, north]`, metres.
     pub end: [f64; 2],
     /// Flying height (metres, `flight.height_reference`); default `flight.height`.
-    #[serde(default)]
     pub height: Option<f64>,
+}
+
+impl Default for StripSpec {
+    fn default() -> Self {
+        Self {
+            start: [0.0, -500.0],
+            end: [0.0, 500.0],
+            height: None,
+        }
+    }
 }
 
 /// `[flight.area]`: parallel strips covering a rectangle.
@@ -762,6 +786,14 @@ impl Scenario {
                 return Err(e(k, "ranges are [min, max] with 0 < min ≤ max"));
             }
         }
+        for (i, x) in b.list.iter().enumerate() {
+            if !(x.length > 0.0 && x.width > 0.0 && x.wall_height > 0.0 && x.roof_height >= 0.0) {
+                return Err(e(
+                    format!("buildings.list[{i}]"),
+                    "length, width and wall_height must be positive, roof_height not negative",
+                ));
+            }
+        }
         if b.count > 0 && b.roofs.is_empty() {
             return Err(e("buildings.roofs", "needs at least one roof shape"));
         }
@@ -802,6 +834,27 @@ mod tests {
         assert_eq!(s.terrain.origin, Some([49.41, 8.69]));
         s.terrain.origin = None;
         assert_eq!(s, Scenario::default());
+    }
+
+    #[test]
+    fn list_entries_take_defaults_and_reject_unknown_keys() {
+        let s = Scenario::from_toml_str(
+            "[[buildings.list]]\ncentre = [10.0, 20.0]\nroof = \"hipped\"\n[[flight.strips]]\nend = [0.0, 800.0]\n",
+            Path::new("x.toml"),
+        )
+        .unwrap();
+        assert_eq!(s.buildings.list[0].centre, [10.0, 20.0]);
+        assert_eq!(s.buildings.list[0].length, 20.0);
+        assert_eq!(s.buildings.list[0].roof, RoofKind::Hipped);
+        assert_eq!(s.flight.strips[0].start, [0.0, -500.0]);
+        let e = Scenario::from_toml_str("[[buildings.list]]\nhight = 3\n", Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("hight"), "{e}");
+        let e = Scenario::from_toml_str("[[buildings.list]]\nwidth = -3\n", Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("buildings.list[0]"), "{e}");
     }
 
     #[test]
