@@ -188,6 +188,9 @@ fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     r
 }
 
+/// Scene origin of a generated terrain when the scenario gives none: lat, lon in degrees.
+const DEFAULT_ORIGIN: [f64; 2] = [49.41, 8.69];
+
 /// The terrain and the resolved scene origin (degrees).
 fn terrain(scenario: &Scenario) -> Result<(Terrain, [f64; 2]), SimError> {
     let t = &scenario.terrain;
@@ -200,7 +203,7 @@ fn terrain(scenario: &Scenario) -> Result<(Terrain, [f64; 2]), SimError> {
             alscal_dem::geotiff::read_geotiff(path)?
         }
         kind => {
-            let [lat, lon] = t.origin.unwrap_or([49.41, 8.69]);
+            let [lat, lon] = t.origin.unwrap_or(DEFAULT_ORIGIN);
             let spec = match kind {
                 TerrainKind::Flat => TerrainSpec::Flat { height: t.height },
                 TerrainKind::Slope => TerrainSpec::Slope {
@@ -219,9 +222,12 @@ fn terrain(scenario: &Scenario) -> Result<(Terrain, [f64; 2]), SimError> {
     };
     let (x0, x1, y0, y1) = dem.extent();
     let terrain = Terrain::new(dem).map_err(|m| SimError::scenario("terrain", m))?;
-    let origin = match t.origin {
-        Some(o) => o,
-        None => {
+    let origin = match (t.origin, t.kind) {
+        (Some(o), _) => o,
+        // A generated terrain is centred on the default origin exactly (recomputing it from the
+        // grid's extent would differ in the last bit, and the resolved scenario must reproduce).
+        (None, k) if k != TerrainKind::Geotiff => DEFAULT_ORIGIN,
+        (None, _) => {
             let (lat, lon) = terrain.geodetic_of(0.5 * (x0 + x1), 0.5 * (y0 + y1));
             [lat.to_degrees(), lon.to_degrees()]
         }
@@ -295,6 +301,12 @@ impl Simulation {
         let mut scenario = scenario.clone();
         let (terrain, origin) = terrain(&scenario)?;
         scenario.terrain.origin = Some(origin);
+        // The resolved scenario names the DEM by its absolute path, so it runs from anywhere.
+        if let Some(p) = &scenario.terrain.path {
+            if let Ok(abs) = std::fs::canonicalize(p) {
+                scenario.terrain.path = Some(abs);
+            }
+        }
         let frame = LocalFrame::new(origin[0].to_radians(), origin[1].to_radians());
         let (explicit, random) = buildings(&scenario, &mut rng(scenario.seed, STREAM_BUILDINGS));
         // Random buildings that would stand outside the DEM or on nodata are left out (counted).

@@ -152,6 +152,19 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
             "{f} differs between two runs with the same seed"
         );
     }
+    // The resolved scenario written beside the outputs reproduces them (it holds the seed).
+    let dir4 = tmp.path().join("out4");
+    let out = alscal()
+        .args(["simulate", "--quiet", "--scenario"])
+        .arg(dir.join("scenario.toml"))
+        .arg("--output")
+        .arg(&dir4)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        std::fs::read(dir.join("measurements.alsm")).unwrap() == std::fs::read(dir4.join("measurements.alsm")).unwrap()
+    );
     let dir3 = tmp.path().join("out3");
     simulate(&dir3, &scenario, "8");
     assert!(
