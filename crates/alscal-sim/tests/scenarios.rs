@@ -243,3 +243,47 @@ fn misses_are_counted_not_dropped_silently() {
     let per_strip: u64 = summary.strips.iter().map(|s| s.pulses - s.hits).sum();
     assert_eq!(per_strip, summary.misses);
 }
+
+#[test]
+fn range_and_scan_angle_noise_have_the_configured_sigma() {
+    // Only range noise: the truth-consistent georeferencing errs along the beam by the noise
+    // (times 1 + s_r, 15 ppm): its RMS is σ within the sampling error (≈ 0.5 % for 20,000 returns).
+    let mut s = small();
+    s.noise.range = 0.05;
+    let (sim, records) = run(&s);
+    let traj = Trajectory::new(sim.navigation.truth_rate.clone().unwrap()).unwrap();
+    let e = errors_against_truth(&sim, &traj, &records);
+    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    assert!((rms / 0.05 - 1.0).abs() < 0.03, "range noise rms {rms}");
+    // Only scan-angle noise: the point moves across the beam by ρ·δα.
+    let mut s = small();
+    s.noise.scan_angle = 0.01;
+    let (sim, records) = run(&s);
+    let traj = Trajectory::new(sim.navigation.truth_rate.clone().unwrap()).unwrap();
+    let e = errors_against_truth(&sim, &traj, &records);
+    let rms = (e.iter().zip(&records).map(|(x, r)| (x / r.range).powi(2)).sum::<f64>() / e.len() as f64).sqrt();
+    assert!(
+        (rms / 0.01f64.to_radians() - 1.0).abs() < 0.03,
+        "scan angle noise rms {rms}"
+    );
+}
+
+#[test]
+fn gnss_position_noise_has_the_configured_sigma() {
+    // Only GNSS noise, at 20 Hz, interpolated linearly: at a fraction f between two epochs the
+    // error's variance is σ²((1 − f)² + f²), 2σ²/3 on average. With σ = 5 cm on each axis the
+    // point errs by √(2/3 · 3) · 5 cm = 7.1 cm RMS. The strips last 2 s: about 40 epochs × 3
+    // axes, so the sample RMS is within about 3 × 1/√(2 · 120) ≈ 20 % of it.
+    let mut s = small();
+    s.navigation.gnss_rate = 20.0;
+    s.noise.gnss_position = [0.05, 0.05, 0.05];
+    let (sim, records) = run(&s);
+    let e = errors_against_truth(&sim, &sim.navigation.recorded, &records);
+    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    let expected = (2.0f64 / 3.0 * 3.0).sqrt() * 0.05;
+    eprintln!("GNSS noise rms {rms:.4} m, expected {expected:.4} m");
+    assert!(
+        (rms / expected - 1.0).abs() < 0.2,
+        "GNSS noise rms {rms}, expected {expected}"
+    );
+}
