@@ -10,6 +10,8 @@
 //! | `scenario.toml` | the resolved scenario |
 //! | `truth.toml` | a system file with the injected constant errors in `[errors]` |
 //! | `summary.json` | pulses, hits, misses, strips, density, duration |
+//! | `terrain.tif` | the DEM as intersected (float64 GeoTIFF, nodata −999999) |
+//! | `buildings.json` | the buildings and their faces as ECEF planes and polygons |
 //!
 //! LAS files are in WGS 84 / UTM (the zone of the scene origin), 0.1 mm resolution. Every file is
 //! written to a temporary name and renamed when complete. The pulse outputs are streamed chunk by
@@ -185,6 +187,57 @@ fn sbet_records(samples: &[TrajectorySample]) -> Vec<SbetRecord> {
         .collect()
 }
 
+/// `buildings.json`: every building's specification and heights, and its faces as ECEF planes
+/// `normal · P = offset` with their polygons (ECEF metres), for checking points against the scene.
+pub fn scene_json(sim: &Simulation) -> serde_json::Value {
+    use serde_json::json;
+    let frame = &sim.scene.frame;
+    let ecef = |v: &nalgebra::Vector3<f64>| {
+        let p = frame.to_ecef(v);
+        [p.x, p.y, p.z]
+    };
+    let buildings: Vec<serde_json::Value> = sim
+        .scene
+        .buildings
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let faces: Vec<serde_json::Value> = sim
+                .scene
+                .faces
+                .iter()
+                .filter(|f| f.building as usize == i)
+                .map(|f| {
+                    let n = frame.r.transpose() * f.normal;
+                    json!({
+                        "kind": match f.kind { crate::scene::FaceKind::Roof => "roof", crate::scene::FaceKind::Wall => "wall" },
+                        "normal_ecef": [n.x, n.y, n.z],
+                        "offset_ecef": f.offset + n.dot(&frame.origin),
+                        "vertices_ecef": f.vertices.iter().map(ecef).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
+            json!({
+                "index": i,
+                "centre": b.spec.centre,
+                "length": b.spec.length,
+                "width": b.spec.width,
+                "azimuth": b.spec.azimuth,
+                "roof": b.spec.roof,
+                "wall_height": b.spec.wall_height,
+                "roof_height": b.spec.roof_height,
+                "base_height": b.base,
+                "eaves_height": b.eaves,
+                "faces": faces,
+            })
+        })
+        .collect();
+    json!({
+        "origin": sim.scenario.terrain.origin,
+        "buildings": buildings,
+    })
+}
+
 /// Runs a prepared simulation and writes every output into `dir` (created if missing).
 /// `progress` receives the pulse slots done. Returns the summary (also in `summary.json`).
 pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u64)) -> Result<Summary, SimError> {
@@ -201,6 +254,15 @@ pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u6
     alscal_formats::atomic::write_atomic(dir.join("scenario.toml"), sim.scenario.to_toml_string().as_bytes())
         .map_err(out_err)?;
     alscal_formats::system::write_system(dir.join("truth.toml"), &sim.truth_system).map_err(out_err)?;
+    // The scene: the DEM exactly as intersected (float64 GeoTIFF) and the buildings' planes.
+    let tmp = dir.join(".terrain.tif.tmp");
+    alscal_dem::geotiff::write_geotiff(&tmp, sim.scene.terrain.dem())?;
+    std::fs::rename(&tmp, dir.join("terrain.tif")).map_err(|e| SimError::Output {
+        path: dir.join("terrain.tif"),
+        message: e.to_string(),
+    })?;
+    let json = serde_json::to_string_pretty(&scene_json(sim)).expect("scene serialises");
+    alscal_formats::atomic::write_atomic(dir.join("buildings.json"), json.as_bytes()).map_err(out_err)?;
     let mut sink = OutputSink::create(dir, sim, sim.pulse_slots())?;
     let summary = sim.run(&mut sink, progress)?;
     sink.finish()?;

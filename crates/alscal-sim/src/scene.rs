@@ -78,16 +78,18 @@ pub enum FaceKind {
 }
 
 /// One planar face of a building, in the scene frame: `normal · x = offset`.
-#[derive(Copy, Clone, Debug)]
+#[derive(Clone, Debug)]
 pub struct Face {
     /// Index of the building.
     pub building: u32,
     /// Roof or wall.
     pub kind: FaceKind,
-    /// Unit normal (outward), scene frame.
+    /// Unit normal, scene frame (its sign follows the vertex order).
     pub normal: Vector3<f64>,
     /// Plane offset.
     pub offset: f64,
+    /// The convex polygon, scene frame.
+    pub vertices: Vec<Vector3<f64>>,
 }
 
 /// A triangle of a face, scene frame.
@@ -474,6 +476,7 @@ fn build(
             kind,
             normal,
             offset: normal.dot(&poly[0]),
+            vertices: poly.to_vec(),
         });
         for k in 1..poly.len() - 1 {
             let e1 = poly[k] - poly[0];

@@ -71,6 +71,8 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
         "scenario.toml",
         "truth.toml",
         "summary.json",
+        "terrain.tif",
+        "buildings.json",
     ] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
@@ -124,6 +126,54 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
         }
         assert!(worst < 1e-3, "{trajectory}: worst consistency error {worst} m");
     }
+
+    // From the files alone: ground points lie on terrain.tif's bilinear surface, roof points on a
+    // roof plane of buildings.json, to 1 mm.
+    let dem = alscal_dem::geotiff::read_geotiff(dir.join("terrain.tif")).unwrap();
+    let scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("buildings.json")).unwrap()).unwrap();
+    let roof_planes: Vec<([f64; 3], f64)> = scene["buildings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|b| b["faces"].as_array().unwrap().iter())
+        .filter(|f| f["kind"] == "roof")
+        .map(|f| {
+            let n: Vec<f64> = f["normal_ecef"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            ([n[0], n[1], n[2]], f["offset_ecef"].as_f64().unwrap())
+        })
+        .collect();
+    let (mut worst_ground, mut worst_roof, mut roofs): (f64, f64, usize) = (0.0, 0.0, 0);
+    for t in &truth {
+        let p: Vec<f64> = (1..4).map(|k| t[k].parse::<f64>().unwrap()).collect();
+        match t[5].as_str() {
+            "ground" => {
+                let g = alscal_model::geodesy::ecef_to_geodetic(&alscal_model::frames::Vector::new(p[0], p[1], p[2]));
+                let h = dem.height_at(g.lon.to_degrees(), g.lat.to_degrees()).unwrap();
+                worst_ground = worst_ground.max((g.height - h).abs());
+            }
+            "roof" => {
+                roofs += 1;
+                let d = roof_planes
+                    .iter()
+                    .map(|(n, o)| (n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - o).abs())
+                    .fold(f64::INFINITY, f64::min);
+                worst_roof = worst_roof.max(d);
+            }
+            _ => {}
+        }
+    }
+    assert!(roofs > 100, "{roofs}");
+    // ECEF plane offsets are ~6e6 m: the plane test itself is good to ~1e-8 m.
+    assert!(
+        worst_ground < 1e-3 && worst_roof < 1e-3,
+        "ground {worst_ground} m, roof {worst_roof} m"
+    );
 
     // The recorded trajectory reads back the same from SBET and CSV, at the INS rate (200 Hz).
     let sbet = alscal_formats::trajectory::read_trajectory(dir.join("trajectory.sbet")).unwrap();
