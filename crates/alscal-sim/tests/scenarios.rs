@@ -287,3 +287,22 @@ fn gnss_position_noise_has_the_configured_sigma() {
         "GNSS noise rms {rms}, expected {expected}"
     );
 }
+
+#[test]
+fn ins_attitude_noise_has_the_configured_sigma() {
+    // Only roll noise, white at the 200 Hz INS epochs; between epochs the pulse sees the slerp of
+    // two independent draws, variance 2σ²/3 on average. A roll error δ turns the beam (nearly
+    // perpendicular to the roll axis) by δ, moving the point by ρ·δ: RMS(error/ρ) = √(2/3) σ.
+    // About 2 s of strips at 200 Hz: 400 draws, sampling error ≈ 1/√800 ≈ 4 %.
+    let mut s = small();
+    s.noise.ins_attitude = [0.02, 0.0, 0.0];
+    let (sim, records) = run(&s);
+    let e = errors_against_truth(&sim, &sim.navigation.recorded, &records);
+    let rms = (e.iter().zip(&records).map(|(x, r)| (x / r.range).powi(2)).sum::<f64>() / e.len() as f64).sqrt();
+    let expected = (2.0f64 / 3.0).sqrt() * 0.02f64.to_radians();
+    eprintln!("roll noise: rms {rms:.3e} rad, expected {expected:.3e}");
+    assert!(
+        (rms / expected - 1.0).abs() < 0.15,
+        "roll noise rms {rms}, expected {expected}"
+    );
+}
