@@ -26,7 +26,6 @@ use alscal_formats::measurements::{Columns, MeasurementRecord, MeasurementWriter
 use alscal_formats::sbet::{write_sbet, SbetRecord};
 use alscal_formats::FormatError;
 use alscal_model::frames::{Ecef, Vector};
-use alscal_model::trajectory::TrajectorySample;
 use alscal_model::utm::UtmZone;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -166,21 +165,42 @@ impl PulseSink for OutputSink {
     }
 }
 
-/// SBET records of a trajectory, with north/east/down velocities from the neighbouring epochs.
-fn sbet_records(samples: &[TrajectorySample]) -> Vec<SbetRecord> {
+/// SBET records of a trajectory: velocities (north, east, down) and accelerations from the
+/// neighbouring epochs by central differences, body angular rates from the attitude's own
+/// interpolation (`Trajectory::rate`, the slerp's constant rate over the segment after the epoch).
+fn sbet_records(trajectory: &alscal_model::trajectory::Trajectory) -> Vec<SbetRecord> {
+    let samples = trajectory.samples();
     let n = samples.len();
+    let velocity = |i: usize| -> [f64; 3] {
+        let (a, b) = (&samples[i.saturating_sub(1)], &samples[(i + 1).min(n - 1)]);
+        let dt = b.time - a.time;
+        if dt <= 0.0 {
+            return [0.0; 3];
+        }
+        let (m, nn) = alscal_dem::generate::radii(samples[i].lat);
+        [
+            (b.lat - a.lat) * (m + samples[i].height) / dt,
+            alscal_model::geodesy::wrap_pi(b.lon - a.lon) * (nn + samples[i].height) * samples[i].lat.cos() / dt,
+            -(b.height - a.height) / dt,
+        ]
+    };
     (0..n)
         .map(|i| {
             let mut r = SbetRecord::from_sample(&samples[i]);
-            let (a, b) = (&samples[i.saturating_sub(1)], &samples[(i + 1).min(n - 1)]);
-            let dt = b.time - a.time;
+            let v = velocity(i);
+            (r.x_velocity, r.y_velocity, r.z_velocity) = (v[0], v[1], v[2]);
+            let (ia, ib) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            let dt = samples[ib].time - samples[ia].time;
             if dt > 0.0 {
-                let (m, nn) = alscal_dem::generate::radii(samples[i].lat);
-                r.x_velocity = (b.lat - a.lat) * (m + samples[i].height) / dt;
-                r.y_velocity =
-                    alscal_model::geodesy::wrap_pi(b.lon - a.lon) * (nn + samples[i].height) * samples[i].lat.cos()
-                        / dt;
-                r.z_velocity = -(b.height - a.height) / dt;
+                let (va, vb) = (velocity(ia), velocity(ib));
+                r.x_acceleration = (vb[0] - va[0]) / dt;
+                r.y_acceleration = (vb[1] - va[1]) / dt;
+                r.z_acceleration = (vb[2] - va[2]) / dt;
+            }
+            if let Ok(rate) = trajectory.rate(samples[i.min(n - 2)].time) {
+                r.x_angular_rate = rate.omega_body.x;
+                r.y_angular_rate = rate.omega_body.y;
+                r.z_angular_rate = rate.omega_body.z;
             }
             r
         })
@@ -246,7 +266,7 @@ pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u6
         message: e.to_string(),
     })?;
     let recorded = sim.navigation.recorded.samples();
-    write_sbet(dir.join("trajectory.sbet"), &sbet_records(recorded)).map_err(out_err)?;
+    write_sbet(dir.join("trajectory.sbet"), &sbet_records(&sim.navigation.recorded)).map_err(out_err)?;
     alscal_formats::trajectory::write_trajectory_csv(dir.join("trajectory.csv"), recorded).map_err(out_err)?;
     if let Some(t) = &sim.navigation.truth_rate {
         alscal_formats::trajectory::write_trajectory_csv(dir.join("trajectory_truth.csv"), t).map_err(out_err)?;
@@ -269,4 +289,39 @@ pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u6
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
     alscal_formats::atomic::write_atomic(dir.join("summary.json"), json.as_bytes()).map_err(out_err)?;
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alscal_model::trajectory::{Trajectory, TrajectorySample};
+
+    #[test]
+    fn sbet_rates_and_velocities_follow_the_trajectory() {
+        // Due north at 60 m/s, climbing 2 m/s, turning right at 0.1 rad/s, 200 Hz.
+        let (m, _) = alscal_dem::generate::radii(0.8);
+        let samples: Vec<TrajectorySample> = (0..200)
+            .map(|k| {
+                let t = k as f64 / 200.0;
+                TrajectorySample {
+                    time: t,
+                    lat: 0.8 + 60.0 * t / (m + 1000.0),
+                    lon: 0.1,
+                    height: 1000.0 + 2.0 * t,
+                    roll: 0.0,
+                    pitch: 0.0,
+                    heading: 0.1 * t,
+                }
+            })
+            .collect();
+        let traj = Trajectory::new(samples).unwrap();
+        let recs = sbet_records(&traj);
+        let r = &recs[100];
+        // Central differences of a linear motion are exact up to the radius change with height (1e-6).
+        assert!((r.x_velocity - 60.0).abs() < 1e-3 && r.y_velocity.abs() < 1e-9, "{r:?}");
+        assert!((r.z_velocity + 2.0).abs() < 1e-6);
+        assert!(r.x_acceleration.abs() < 1e-3 && r.z_acceleration.abs() < 1e-6);
+        // Heading rate about the body z axis (level attitude): 0.1 rad/s.
+        assert!((r.z_angular_rate - 0.1).abs() < 1e-9 && r.x_angular_rate.abs() < 1e-9);
+    }
 }
