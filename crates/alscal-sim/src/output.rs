@@ -283,6 +283,20 @@ pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u6
     })?;
     let json = serde_json::to_string_pretty(&scene_json(sim)).expect("scene serialises");
     alscal_formats::atomic::write_atomic(dir.join("buildings.json"), json.as_bytes()).map_err(out_err)?;
+    // Optional outputs this run does not write must not survive from an earlier run in `dir`.
+    let small = sim.pulse_slots() <= sim.scenario.output.csv_max_pulses;
+    for (name, written) in [
+        ("measurements.csv", small),
+        ("truth.csv", small),
+        ("trajectory_truth.csv", sim.navigation.truth_rate.is_some()),
+    ] {
+        if !written && dir.join(name).is_file() {
+            std::fs::remove_file(dir.join(name)).map_err(|e| SimError::Output {
+                path: dir.join(name),
+                message: format!("cannot remove the stale file: {e}"),
+            })?;
+        }
+    }
     let mut sink = OutputSink::create(dir, sim, sim.pulse_slots())?;
     let summary = sim.run(&mut sink, progress)?;
     sink.finish()?;

@@ -215,6 +215,16 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
     assert!(
         std::fs::read(dir.join("measurements.alsm")).unwrap() == std::fs::read(dir4.join("measurements.alsm")).unwrap()
     );
+    // A run that writes no CSV removes the CSV copies an earlier run left in the directory.
+    let big = tmp.path().join("nocsv.toml");
+    std::fs::write(
+        &big,
+        format!("{REDUCED}\n[output]\ncsv_max_pulses = 10\ntruth_trajectory = false\n"),
+    )
+    .unwrap();
+    simulate(&dir4, &big, "7");
+    assert!(!dir4.join("measurements.csv").exists() && !dir4.join("truth.csv").exists());
+    assert!(!dir4.join("trajectory_truth.csv").exists() && dir4.join("measurements.alsm").exists());
     let dir3 = tmp.path().join("out3");
     simulate(&dir3, &scenario, "8");
     assert!(
