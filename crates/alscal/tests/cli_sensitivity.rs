@@ -133,8 +133,8 @@ fn survey_mode_writes_every_output_and_per_point_displacements_match_the_equatio
     assert_eq!(rows.next(), Some("time,parameter,de,dn,du"));
     let rows: Vec<&str> = rows.collect();
     assert_eq!(rows.len(), 40 * 21);
-    let system = read_system(&c.path("system.toml")).unwrap();
-    let trajectory = read_trajectory(&c.path("traj.csv")).unwrap();
+    let system = read_system(c.path("system.toml")).unwrap();
+    let trajectory = read_trajectory(c.path("traj.csv")).unwrap();
     let budget = alscal_sensitivity::budget::ErrorBudget::from_path(&c.path("budget.toml")).unwrap();
     let meas = std::fs::read_to_string(c.path("meas.csv")).unwrap();
     let mut worst: f64 = 0.0;
