@@ -164,8 +164,15 @@ pub fn sensitivity_csv(report: &SensitivityReport) -> String {
     out
 }
 
+/// Millimetres to 0.1 mm; a value that rounds to zero prints as `0.0` whatever its sign (the sign
+/// of a rounding residue is not information, and would make generated documents flicker).
 fn mm(v: f64) -> String {
-    format!("{:.1}", v * 1000.0)
+    let s = format!("{:.1}", v * 1000.0);
+    if s == "-0.0" {
+        "0.0".into()
+    } else {
+        s
+    }
 }
 
 /// A Markdown table of the displacements (millimetres) and the ranking.
@@ -326,6 +333,27 @@ pub fn html(
         900.0,
     ));
 
+    if !report.strips.is_empty() {
+        h.push_str("<h2>Per strip</h2><table><tr><th>strip</th><th>points</th><th style=\"text-align:left\">largest three (3D RMS, mm)</th></tr>");
+        for s in &report.strips {
+            let top: Vec<String> = s
+                .ranking
+                .iter()
+                .take(3)
+                .filter_map(|n| s.parameters.iter().find(|p| p.name == *n))
+                .map(|p| format!("{} {}", svg::escape(&p.name), mm(p.exact.rms_3d)))
+                .collect();
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td></tr>",
+                s.strip,
+                s.points,
+                top.join(" · ")
+            );
+        }
+        h.push_str("</table>");
+    }
+
     // Displacement against scan angle, per parameter.
     h.push_str("<h2>Displacement against scan angle</h2><p class=\"note\">Mean horizontal and mean signed vertical exact displacement per 1° scan-angle bin, metres.</p><div class=\"grid\">");
     for name in &report.ranking {
@@ -429,7 +457,8 @@ pub fn html(
     if let Some(c) = correlation {
         let _ = write!(
             h,
-            "<h2>Calibration design: correlation and recommendation</h2><p class=\"note\">{} observations; condition number of the unit-diagonal normal matrix: {}. Parameters in units of their typical size; recommended while σ ≤ {} × typical.</p>",
+            "<h2>Calibration design: correlation and recommendation</h2><p class=\"note\">{} {} observations; condition number of the unit-diagonal normal matrix: {}. Parameters in units of their typical size; recommended while σ ≤ {} × typical.</p>",
+            svg::escape(&c.design),
             c.observations,
             c.condition_number.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "∞ (singular)".into()),
             c.max_sigma_ratio
@@ -591,6 +620,39 @@ pub fn design_mode(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_rows_rank_and_markdown_of_a_small_strip() {
+        let strip = NominalStrip {
+            pulse_rate: 400.0,
+            scan_rate: 10.0,
+            length: 30.0,
+            ..Default::default()
+        };
+        let system = alscal_model::system::SystemModel::default();
+        let budget = ErrorBudget::seed();
+        let t = strip.trajectory().unwrap();
+        let ms = strip.measurements(&system, &t).unwrap();
+        let strips: Vec<u32> = (0..ms.len()).map(|i| (i * 2 / ms.len()) as u32 + 7).collect();
+        let r = crate::analysis::analyse(&system, &budget, &t, &ms, Some(&strips)).unwrap();
+        let csv = sensitivity_csv(&r);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], CSV_HEADER);
+        assert_eq!(lines.len(), 1 + 21 * 3);
+        assert!(lines[1].starts_with("all,range_bias,m,0.02,"));
+        assert!(lines.iter().any(|l| l.starts_with("strip 8,")));
+        // Ranks 1..=21 once each in every scope.
+        let mut ranks: Vec<usize> = lines[1..22]
+            .iter()
+            .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+            .collect();
+        ranks.sort();
+        assert_eq!(ranks, (1..=21).collect::<Vec<_>>());
+        // The overall figures are the merge of the strips': the counts add up.
+        assert_eq!(r.strips.iter().map(|s| s.points).sum::<u64>(), r.points);
+        let md = markdown(&r, None);
+        assert!(md.lines().count() == 2 + 21 && !md.contains("-0.0 "));
+    }
 
     #[test]
     fn atomic_write_replaces_the_file_and_leaves_no_temporary() {

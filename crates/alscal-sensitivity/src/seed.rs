@@ -11,15 +11,15 @@ use crate::report::{design_mode, markdown};
 use alscal_model::system::SystemModel;
 use std::fmt::Write as _;
 
-/// The nominal strip of the document: 1000 m, ±30°, 60 m/s, 1 km, 2 kHz and 20 lines/s (the
+/// The nominal strip of the document: 1000 m, ±30°, 60 m/s, 1 km, 1 kHz and 10 lines/s (the
 /// statistics do not depend on the point density; a thin strip keeps the test fast).
 pub fn seed_strip() -> NominalStrip {
     NominalStrip {
         flying_height: 1000.0,
         fov: 60.0,
         speed: 60.0,
-        pulse_rate: 2_000.0,
-        scan_rate: 20.0,
+        pulse_rate: 1_000.0,
+        scan_rate: 10.0,
         length: 1000.0,
         ..Default::default()
     }
@@ -67,7 +67,10 @@ pub fn seed_analysis_markdown() -> Result<String, SensitivityError> {
     }
     let _ = writeln!(
         out,
-        "\nReading it as the seed does: the boresight angles dominate before calibration (0.3° at \
+        "\nThe seed notes (section 4, with Table 4) that the typical values cannot be compared \
+         directly, their units differ and equal units do not mean equal effects, so the main \
+         parameters must be chosen by their effect on the 3D coordinates: this ranking is that \
+         comparison. Reading it as the seed does: the boresight angles dominate before calibration (0.3° at \
          1000 m is 5 m and more), followed by the other angular errors (scan angle, scan plane, \
          INS attitude) and the GNSS bias; lever-arm, range and timing errors are centimetre-level. What a calibration can estimate \
          is the subject of the correlation analysis below.\n"

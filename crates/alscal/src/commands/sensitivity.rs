@@ -47,8 +47,9 @@ pub struct SensitivityArgs {
     /// system file's [errors] (m, ppm, deg, s). Default: the seed's Table 4 (docs/sensitivity.md).
     #[arg(long, value_name = "FILE")]
     pub budget: Option<PathBuf>,
-    /// Output directory (created if missing).
-    #[arg(long, value_name = "DIR")]
+    /// Output directory (created if missing) for sensitivity.json, sensitivity.csv,
+    /// correlation.json and report.html.
+    #[arg(long, value_name = "DIR", default_value = "alscal-sensitivity")]
     pub output: PathBuf,
     /// Also write one row per point and parameter component: time,parameter,de,dn,du (s, metres,
     /// exact displacement at the typical value, east/north/up at the point).
@@ -104,6 +105,33 @@ pub struct SensitivityArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// An output directory that is removed on drop if this run created it and left it empty.
+struct CreatedDir {
+    path: Option<PathBuf>,
+}
+
+impl CreatedDir {
+    fn create(path: &Path) -> Result<Self> {
+        let existed = path.is_dir();
+        std::fs::create_dir_all(path).with_context(|| format!("{}: cannot create the directory", path.display()))?;
+        Ok(Self {
+            path: (!existed).then(|| path.to_owned()),
+        })
+    }
+    fn keep(mut self) {
+        self.path = None;
+    }
+}
+
+impl Drop for CreatedDir {
+    fn drop(&mut self) {
+        if let Some(p) = &self.path {
+            // Fails, harmlessly, unless the directory is empty.
+            let _ = std::fs::remove_dir(p);
+        }
+    }
 }
 
 /// The per-point CSV, written as the chunks are analysed.
@@ -187,8 +215,8 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         Some(p) => Some(CalibrationDesign::from_path(p)?),
         None => None,
     };
-    std::fs::create_dir_all(&a.output)
-        .with_context(|| format!("{}: cannot create the directory", a.output.display()))?;
+    // A directory created here is removed again if the run fails before writing into it.
+    let created = CreatedDir::create(&a.output)?;
     let mut per_point = match &a.per_point {
         Some(p) => Some(PerPoint::create(p)?),
         None => None,
@@ -293,10 +321,22 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         p.finish()?;
     }
 
+    let description = match &a.design {
+        Some(p) => format!("The calibration design of {}.", p.display()),
+        None => format!(
+            "The standard calibration design (docs/sensitivity.md) at {:.0} m and ±{:.1}°, {:.0} m/s: 4 strips \
+             (north and south over one line, north half a swath east, east across), 1 north at twice the height, \
+             flat tiles and 30° roof faces.",
+            standard_strip.flying_height,
+            standard_strip.fov / 2.0,
+            standard_strip.speed
+        ),
+    };
     let calibration = calibration.unwrap_or_else(|| CalibrationDesign::standard(&standard_strip));
     let normals = calibration.normal_matrix(&system)?;
-    let correlation: CorrelationReport =
+    let mut correlation: CorrelationReport =
         analyse_design(&system, &budget.typical.0, &normals, calibration.max_sigma_ratio);
+    correlation.design = description;
 
     let out = |name: &str| a.output.join(name);
     report::write_atomic(
@@ -312,6 +352,7 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         &out("report.html"),
         report::html(&report, &budget, Some(&correlation), design_info.as_ref(), &title).as_bytes(),
     )?;
+    created.keep();
     if let Some(md) = &a.markdown {
         report::write_atomic(md, report::markdown(&report, design_info.as_ref()).as_bytes())?;
     }
@@ -377,9 +418,16 @@ impl SurveyGeometry {
         let fov = (2.0 * self.max_angle.to_degrees()).clamp(2.0, 120.0);
         let s = trajectory.samples();
         let (a, b) = (s[0], s[s.len() - 1]);
-        let p = Geodetic::new(a.lat, a.lon, a.height).to_ecef();
-        let q = Geodetic::new(b.lat, b.lon, b.height).to_ecef();
-        let dist = (p - q).norm().max(1.0);
+        // Mean ground speed: the path length over the time (strips flown back and forth included).
+        let dist = s
+            .windows(2)
+            .map(|w| {
+                let p = Geodetic::new(w[0].lat, w[0].lon, w[0].height).to_ecef();
+                let q = Geodetic::new(w[1].lat, w[1].lon, w[1].height).to_ecef();
+                (p - q).norm()
+            })
+            .sum::<f64>()
+            .max(1.0);
         let speed = (dist / (b.time - a.time)).clamp(5.0, 300.0);
         let (lat, lon) = report
             .map
