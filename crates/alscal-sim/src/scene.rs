@@ -78,16 +78,18 @@ pub enum FaceKind {
 }
 
 /// One planar face of a building, in the scene frame: `normal · x = offset`.
-#[derive(Copy, Clone, Debug)]
+#[derive(Clone, Debug)]
 pub struct Face {
     /// Index of the building.
     pub building: u32,
     /// Roof or wall.
     pub kind: FaceKind,
-    /// Unit normal (outward), scene frame.
+    /// Unit normal, scene frame (its sign follows the vertex order).
     pub normal: Vector3<f64>,
     /// Plane offset.
     pub offset: f64,
+    /// The convex polygon, scene frame.
+    pub vertices: Vec<Vector3<f64>>,
 }
 
 /// A triangle of a face, scene frame.
@@ -312,20 +314,38 @@ impl Scene {
     /// Builds the scene; buildings stand on the terrain (walls from 1 m below the lowest ground
     /// under the footprint, eaves `wall_height` above the highest).
     pub fn new(frame: LocalFrame, terrain: Terrain, specs: &[BuildingSpec]) -> Result<Self, String> {
+        Self::with_optional(frame, terrain, specs, &[]).map(|(s, _)| s)
+    }
+
+    /// As [`Scene::new`], with `optional` buildings that are left out (and counted) where they
+    /// would stand outside the DEM or on nodata; the `required` ones are an error there.
+    pub fn with_optional(
+        frame: LocalFrame,
+        terrain: Terrain,
+        required: &[BuildingSpec],
+        optional: &[BuildingSpec],
+    ) -> Result<(Self, usize), String> {
         let mut buildings = Vec::new();
         let mut faces = Vec::new();
         let mut tris = Vec::new();
-        for (bi, spec) in specs.iter().enumerate() {
-            let b = build(&frame, &terrain, spec, bi as u32, &mut faces, &mut tris)?;
-            buildings.push(b);
+        let mut skipped = 0;
+        for (k, spec) in required.iter().chain(optional).enumerate() {
+            match build(&frame, &terrain, spec, buildings.len() as u32, &mut faces, &mut tris) {
+                Ok(b) => buildings.push(b),
+                Err(_) if k >= required.len() => skipped += 1,
+                Err(e) => return Err(e),
+            }
         }
-        Ok(Self {
-            frame,
-            terrain,
-            buildings,
-            faces,
-            bvh: Bvh::build(tris),
-        })
+        Ok((
+            Self {
+                frame,
+                terrain,
+                buildings,
+                faces,
+                bvh: Bvh::build(tris),
+            },
+            skipped,
+        ))
     }
 
     /// The first hit of the pulse leaving `o` along the unit vector `u` (both ECEF) within `max_range`.
@@ -456,6 +476,7 @@ fn build(
             kind,
             normal,
             offset: normal.dot(&poly[0]),
+            vertices: poly.to_vec(),
         });
         for k in 1..poly.len() - 1 {
             let e1 = poly[k] - poly[0];

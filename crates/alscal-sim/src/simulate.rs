@@ -154,6 +154,8 @@ pub struct Summary {
     pub density: f64,
     /// Buildings in the scene.
     pub buildings: usize,
+    /// Random buildings left out (outside the DEM or on nodata).
+    pub buildings_skipped: usize,
     /// Their triangles.
     pub triangles: usize,
     /// Truth trajectory epochs.
@@ -176,6 +178,8 @@ pub struct Simulation {
     pub truth_system: SystemModel,
     /// Nominal installation without errors: what `observed.las` is georeferenced with.
     pub nominal_system: SystemModel,
+    /// Random buildings left out because they would stand outside the DEM or on nodata.
+    pub buildings_skipped: usize,
 }
 
 fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -183,6 +187,9 @@ fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     r.set_stream(stream);
     r
 }
+
+/// Scene origin of a generated terrain when the scenario gives none: lat, lon in degrees.
+const DEFAULT_ORIGIN: [f64; 2] = [49.41, 8.69];
 
 /// The terrain and the resolved scene origin (degrees).
 fn terrain(scenario: &Scenario) -> Result<(Terrain, [f64; 2]), SimError> {
@@ -196,7 +203,7 @@ fn terrain(scenario: &Scenario) -> Result<(Terrain, [f64; 2]), SimError> {
             alscal_dem::geotiff::read_geotiff(path)?
         }
         kind => {
-            let [lat, lon] = t.origin.unwrap_or([49.41, 8.69]);
+            let [lat, lon] = t.origin.unwrap_or(DEFAULT_ORIGIN);
             let spec = match kind {
                 TerrainKind::Flat => TerrainSpec::Flat { height: t.height },
                 TerrainKind::Slope => TerrainSpec::Slope {
@@ -213,19 +220,23 @@ fn terrain(scenario: &Scenario) -> Result<(Terrain, [f64; 2]), SimError> {
             generate(&spec, lat, lon, t.size, t.cell)?
         }
     };
-    let origin = match t.origin {
-        Some(o) => o,
-        None => {
-            let (x0, x1, y0, y1) = dem.extent();
-            [0.5 * (y0 + y1), 0.5 * (x0 + x1)]
+    let (x0, x1, y0, y1) = dem.extent();
+    let terrain = Terrain::new(dem).map_err(|m| SimError::scenario("terrain", m))?;
+    let origin = match (t.origin, t.kind) {
+        (Some(o), _) => o,
+        // A generated terrain is centred on the default origin exactly (recomputing it from the
+        // grid's extent would differ in the last bit, and the resolved scenario must reproduce).
+        (None, k) if k != TerrainKind::Geotiff => DEFAULT_ORIGIN,
+        (None, _) => {
+            let (lat, lon) = terrain.geodetic_of(0.5 * (x0 + x1), 0.5 * (y0 + y1));
+            [lat.to_degrees(), lon.to_degrees()]
         }
     };
-    let terrain = Terrain::new(dem).map_err(|m| SimError::scenario("terrain", m))?;
     Ok((terrain, origin))
 }
 
-/// The buildings: the explicit list, then `count` random ones (seeded, not overlapping).
-fn buildings(scenario: &Scenario, rng: &mut impl Rng) -> Vec<BuildingSpec> {
+/// The buildings: the explicit list, then `count` random ones (seeded, not overlapping): `(explicit, random)`.
+fn buildings(scenario: &Scenario, rng: &mut impl Rng) -> (Vec<BuildingSpec>, Vec<BuildingSpec>) {
     let b = &scenario.buildings;
     let mut out = b.list.clone();
     let mut tries = 0;
@@ -264,7 +275,8 @@ fn buildings(scenario: &Scenario, rng: &mut impl Rng) -> Vec<BuildingSpec> {
         });
         placed += 1;
     }
-    out
+    let random = out.split_off(b.list.len());
+    (out, random)
 }
 
 /// The nominal installation of the scenario, without errors.
@@ -289,12 +301,29 @@ impl Simulation {
         let mut scenario = scenario.clone();
         let (terrain, origin) = terrain(&scenario)?;
         scenario.terrain.origin = Some(origin);
+        // The resolved scenario names the DEM by its absolute path, so it runs from anywhere.
+        if let Some(p) = &scenario.terrain.path {
+            if let Ok(abs) = std::fs::canonicalize(p) {
+                scenario.terrain.path = Some(abs);
+            }
+        }
         let frame = LocalFrame::new(origin[0].to_radians(), origin[1].to_radians());
-        let specs = buildings(&scenario, &mut rng(scenario.seed, STREAM_BUILDINGS));
-        let scene = Scene::new(frame, terrain, &specs).map_err(|m| SimError::scenario("buildings", m))?;
+        let (explicit, random) = buildings(&scenario, &mut rng(scenario.seed, STREAM_BUILDINGS));
+        // Random buildings that would stand outside the DEM or on nodata are left out (counted).
+        let (scene, buildings_skipped) = Scene::with_optional(frame, terrain, &explicit, &random)
+            .map_err(|m| SimError::scenario("buildings.list", m))?;
         let strips = plan(&scenario, &scene)?;
         let flight = fly(&scenario, &scene, &strips, &mut rng(scenario.seed, STREAM_DYNAMICS))?;
-        let starts: Vec<f64> = flight.strips.iter().map(|s| s.start_time).collect();
+        // Time-varying errors change in the middle of each turn (the first segment starts with the flight).
+        let starts: Vec<f64> = flight
+            .strips
+            .iter()
+            .enumerate()
+            .map(|(k, s)| match k {
+                0 => flight.trajectory.span().0,
+                _ => 0.5 * (flight.strips[k - 1].end_time + s.start_time),
+            })
+            .collect();
         let navigation = record(
             &scenario,
             &flight.trajectory,
@@ -310,6 +339,7 @@ impl Simulation {
             navigation,
             truth_system,
             nominal_system: nominal,
+            buildings_skipped,
         })
     }
 
@@ -347,23 +377,31 @@ impl Simulation {
         let mut cells = std::collections::HashSet::new();
         let mut done = 0u64;
         for batch in jobs.chunks(BATCH) {
-            let results: Vec<(Vec<PulseRecord>, Counts)> = batch
+            // Each chunk also lists the 10 m cells its returns fall in (sorted, unique), for the density.
+            type ChunkResult = (Vec<PulseRecord>, Counts, Vec<(i64, i64)>);
+            let results: Vec<ChunkResult> = batch
                 .par_iter()
                 .map(|job| {
                     let mut out = Vec::with_capacity(job.count);
                     let c = kernel.run(job, &mut out);
-                    (out, c)
+                    let mut cell_list: Vec<(i64, i64)> = out
+                        .iter()
+                        .map(|r| {
+                            let p = self.scene.frame.to_local(&Vector3::from(r.truth));
+                            ((p.x / 10.0).floor() as i64, (p.y / 10.0).floor() as i64)
+                        })
+                        .collect();
+                    cell_list.sort_unstable();
+                    cell_list.dedup();
+                    (out, c, cell_list)
                 })
                 .collect();
-            for (job, (records, c)) in batch.iter().zip(results) {
+            for (job, (records, c, cell_list)) in batch.iter().zip(results) {
                 sink.write(&records)?;
                 totals.add(&c);
                 per_strip[job.strip].0 += c.pulses;
                 per_strip[job.strip].1 += c.hits;
-                for r in &records {
-                    let p = self.scene.frame.to_local(&Vector3::from(r.truth));
-                    cells.insert(((p.x / 10.0).floor() as i64, (p.y / 10.0).floor() as i64));
-                }
+                cells.extend(cell_list);
                 done += job.count as u64;
                 progress(done);
             }
@@ -409,6 +447,7 @@ impl Simulation {
                 0.0
             },
             buildings: self.scene.buildings.len(),
+            buildings_skipped: self.buildings_skipped,
             triangles: self.scene.triangle_count(),
             truth_epochs: self.flight.trajectory.len(),
             recorded_epochs: self.navigation.recorded.len(),
