@@ -35,9 +35,7 @@ impl AtomicFile {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(std::fs::Permissions::from_mode(0o644));
         }
-        let temp = builder
-            .tempfile_in(&dir)
-            .map_err(|e| FormatError::io(&path, e))?;
+        let temp = builder.tempfile_in(&dir).map_err(|e| FormatError::io(&path, e))?;
         Ok(Self { path, temp })
     }
     /// The final path.

@@ -31,7 +31,7 @@ enum Command {
     Demo(commands::demo::DemoArgs),
     /// Georeference laser measurements with a trajectory and a system file (seed eq. 2).
     Georef(commands::georef::GeorefArgs),
-    /// Describe a LAS/LAZ, trajectory, SMRMSG, measurement or system file (text, or --json).
+    /// Describe a LAS/LAZ, trajectory, SMRMSG, measurement, system or GeoTIFF DEM file (text, or --json).
     Info(commands::info::InfoArgs),
     /// Recover range and scan angle from LAS/LAZ points, a trajectory and a system file (the inverse of georef).
     Measurements(commands::measurements::MeasurementsArgs),

@@ -125,6 +125,28 @@ fn trajectories_measurements_and_systems_are_described() {
 }
 
 #[test]
+fn geotiff_dems_are_described_as_their_sources_state() {
+    // README: 333×218 float32, geographic, about 10 m cells, origin (−87.509, 39.432), heights
+    // 138–168 m, nodata −999999.
+    let v = info("../shared/data/dem/dem-hills.tiff");
+    assert_eq!((v["columns"].as_u64(), v["rows"].as_u64()), (Some(333), Some(218)));
+    assert!(v["crs"]["type"].as_str().unwrap().starts_with("geographic"));
+    assert!((v["origin"][0].as_f64().unwrap() + 87.509).abs() < 1e-3);
+    assert!((v["origin"][1].as_f64().unwrap() - 39.432).abs() < 1e-3);
+    let h = &v["heights_m"];
+    assert!(h[0].as_f64().unwrap() >= 138.0 && h[1].as_f64().unwrap() <= 169.0);
+    assert!(v["nodata_cells"].as_u64().unwrap() > 0);
+    // README: 1041×713, 25 m cells, UTM 32N (EPSG:32632), 26.0 × 17.8 km, heights 34–581 m.
+    let v = info("../shared/data/helios/dem_hd.tif");
+    assert_eq!((v["columns"].as_u64(), v["rows"].as_u64()), (Some(1041), Some(713)));
+    assert_eq!(v["crs"]["epsg"], 32632);
+    assert_eq!(v["cell_size"][0], 25.0);
+    let w = v["extent"]["max"][0].as_f64().unwrap() - v["extent"]["min"][0].as_f64().unwrap();
+    assert!((w - 26_000.0).abs() < 30.0, "{w}");
+    assert_eq!(v["heights_m"], serde_json::json!([34.0, 581.0]));
+}
+
+#[test]
 fn bad_and_unknown_files_are_errors() {
     let o = Command::new(env!("CARGO_BIN_EXE_alscal"))
         .args(["info"])

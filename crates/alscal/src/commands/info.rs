@@ -20,7 +20,8 @@ use std::path::{Path, PathBuf};
 /// Describe a file: LAS/LAZ (points, version and point format, CRS, bounds, time span and scale,
 /// strips, scan angles), trajectory (SBET .sbet/.out or CSV: records, span, rate, gaps),
 /// SMRMSG accuracy (smrmsg*.out), measurements (.alsm or CSV: records, span, strips) or a
-/// system file (.toml: its contents).
+/// system file (.toml: its contents) or a GeoTIFF DEM (.tif/.tiff: size, CRS, cells, extent,
+/// heights, nodata).
 #[derive(Args, Debug)]
 pub struct InfoArgs {
     /// The file.
@@ -90,10 +91,7 @@ pub fn describe(path: &Path) -> Result<Value> {
                 )
             }
         }
-        "tif" | "tiff" => bail!(
-            "{}: GeoTIFF DEMs are described once the DEM reader (alscal-dem) is merged",
-            path.display()
-        ),
+        "tif" | "tiff" => dem(path)?,
         e => bail!(
             "{}: unknown file type '.{e}' (alscal reads .las .laz .sbet .out .csv .alsm .toml)",
             path.display()
@@ -315,6 +313,31 @@ fn measurements(path: &Path) -> Result<Value> {
         }
     }
     Ok(v)
+}
+
+fn dem(path: &Path) -> Result<Value> {
+    let d = alscal_dem::geotiff::read_geotiff(path)?;
+    let (crs, epsg) = match d.georeference.crs {
+        alscal_dem::Crs::Geographic { epsg } => ("geographic (longitude, latitude in degrees)", epsg.map(u32::from)),
+        alscal_dem::Crs::Projected { epsg } => ("projected (easting, northing in metres)", Some(epsg as u32)),
+    };
+    let name = epsg
+        .and_then(|c| alscal_formats::crs::PointCrs::from_epsg(c).ok())
+        .map(|c| c.name);
+    let t = &d.georeference.transform;
+    let (x_min, x_max, y_min, y_max) = d.extent();
+    let heights = d.grid.min_max();
+    Ok(json!({
+        "kind": "GeoTIFF DEM",
+        "columns": d.grid.width(),
+        "rows": d.grid.height(),
+        "crs": {"type": crs, "epsg": epsg, "name": name},
+        "origin": [t.x0, t.y0],
+        "cell_size": [t.dx, t.dy],
+        "extent": {"min": [x_min, y_min], "max": [x_max, y_max]},
+        "heights_m": heights.map(|(a, b)| json!([a, b])).unwrap_or(Value::Null),
+        "nodata_cells": d.grid.nodata_count(),
+    }))
 }
 
 fn system(path: &Path) -> Result<Value> {
