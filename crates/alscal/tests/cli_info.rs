@@ -125,6 +125,29 @@ fn trajectories_measurements_and_systems_are_described() {
 }
 
 #[test]
+fn smrmsg_files_are_described() {
+    use alscal_formats::smrmsg::{write_smrmsg, AccuracyRecord, ARCMIN};
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("smrmsg_flight.out");
+    let recs: Vec<AccuracyRecord> = (0..100)
+        .map(|i| AccuracyRecord {
+            time: 400825.0 + i as f64 * 0.01,
+            position_ned: [0.02, 0.03, 0.05 + i as f64 * 1e-3],
+            velocity_ned: [0.001, 0.001, 0.002],
+            attitude: [0.5 * ARCMIN, 0.5 * ARCMIN, 1.5 * ARCMIN],
+        })
+        .collect();
+    write_smrmsg(&p, &recs).unwrap();
+    let v = info(p.to_str().unwrap());
+    assert_eq!(v["kind"], "SMRMSG accuracy");
+    assert_eq!(v["records"], 100);
+    assert!((v["rate_hz"].as_f64().unwrap() - 100.0).abs() < 1e-6);
+    assert!((v["max_position_rms_ned_m"][2].as_f64().unwrap() - 0.149).abs() < 1e-12);
+    // 1.5 arc minutes is 0.025°.
+    assert!((v["max_attitude_rms_deg"][2].as_f64().unwrap() - 0.025).abs() < 1e-12);
+}
+
+#[test]
 fn geotiff_dems_are_described_as_their_sources_state() {
     // README: 333×218 float32, geographic, about 10 m cells, origin (−87.509, 39.432), heights
     // 138–168 m, nodata −999999.

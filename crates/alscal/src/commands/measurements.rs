@@ -78,7 +78,7 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
     let las_out = ext == "las" || ext == "laz";
     let system = read_system(&a.system)?;
     let trajectory = read_trajectory(&a.trajectory)?;
-    let mut reader = LasReader::open(&a.las)?;
+    let reader = LasReader::open(&a.las)?;
     let info = reader.info().clone();
     if !info.has_gps_time {
         bail!(
@@ -130,12 +130,43 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
         ..Default::default()
     };
     let las_path = a.las.clone();
-    loop {
-        let base = reader.records_read();
-        let n = reader.next_chunk(&mut points, CHUNK)?;
-        if n == 0 {
-            break;
+    // A reader thread decodes the next chunks (LAZ decompression included) while this one is
+    // computed and written; two chunks in flight bound the memory.
+    let (tx, rx) = std::sync::mpsc::sync_channel::<alscal_formats::error::Result<(u64, Vec<LasRecord>)>>(1);
+    let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<LasRecord>>();
+    // (The `las` reader is not `Send`: the thread opens the file again.)
+    drop(reader);
+    let thread_path = a.las.clone();
+    let reading = std::thread::spawn(move || {
+        let mut reader = match LasReader::open(&thread_path) {
+            Ok(r) => r,
+            Err(e) => {
+                let _ = tx.send(Err(e));
+                return;
+            }
+        };
+        loop {
+            let mut chunk = back_rx.try_recv().unwrap_or_else(|_| Vec::with_capacity(CHUNK));
+            let base = reader.records_read();
+            match reader.next_chunk(&mut chunk, CHUNK) {
+                Ok(0) => break,
+                Ok(_) => {
+                    if tx.send(Ok((base, chunk))).is_err() {
+                        break;
+                    }
+                }
+                Err(e) => {
+                    let _ = tx.send(Err(e));
+                    break;
+                }
+            }
         }
+    });
+    for msg in rx.iter() {
+        let (base, chunk) = msg?;
+        let n = chunk.len();
+        let old = std::mem::replace(&mut points, chunk);
+        let _ = back_tx.send(old);
         let failure = out[..n]
             .par_chunks_mut(TASK)
             .zip(oop[..n].par_chunks_mut(TASK))
@@ -224,6 +255,9 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
         pb.set_position(stats.points);
     }
     pb.finish_and_clear();
+    reading
+        .join()
+        .map_err(|_| anyhow::anyhow!("the LAS reader thread panicked"))?;
     let count = match sink {
         Sink::Meas(w) => w.finish().with_context(|| a.output.display().to_string())?,
         Sink::Las(Some(w), ..) => w.finish()?,
