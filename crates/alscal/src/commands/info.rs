@@ -177,7 +177,17 @@ fn las(path: &Path) -> Result<Value> {
         "generating_software": info.generating_software,
     });
     v["gps_time"] = if info.has_gps_time && tmin.is_finite() {
-        time_json(info.time_scale, tmin, tmax)
+        let mut t = time_json(info.time_scale, tmin, tmax);
+        // The global-encoding bit is sometimes wrong: say so when the times contradict it.
+        let looks = TimeScale::guess_from_times(tmin, tmax);
+        if looks != info.time_scale {
+            t["warning"] = json!(format!(
+                "the header's global encoding says {} but the times look like {}",
+                info.time_scale.describe(),
+                looks.describe()
+            ));
+        }
+        t
     } else {
         Value::Null
     };
