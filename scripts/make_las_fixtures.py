@@ -2,6 +2,7 @@
 """Makes the LAS test fixtures with laspy (an independent LAS implementation):
 - tests/data/las/formats/pf{N}.las (N = 0..10, LAS 1.4; 1.2 for N <= 3) and pf{N}.laz for N in 1, 3, 6, 8:
   25 points each with known attributes, in WGS 84 / UTM 11N (GeoTIFF keys for 1.2, WKT for 1.4);
+- tests/data/las/formats/nocrs.las: two points and no CRS;
 - tests/data/las/laspy_points.csv: for every LAS/LAZ in tests/data/las and tests/data/leeward, points
   0, 1 and the last, as laspy reads them (the reference the Rust reader is checked against).
 Usage: python3 scripts/make_las_fixtures.py (from the repository root)."""
@@ -41,6 +42,14 @@ for pf in range(11):
     las.write(f"{root}/formats/pf{pf}.las")
     if pf in (1, 3, 6, 8):
         las.write(f"{root}/formats/pf{pf}.laz")
+
+# A file without any CRS VLR (readers must say so rather than guess).
+h = laspy.LasHeader(point_format=1, version="1.2")
+h.scales = np.array([0.01, 0.01, 0.01])
+las = laspy.LasData(h)
+las.x = np.array([320000.0, 320001.0]); las.y = np.array([4181000.0, 4181001.0]); las.z = np.array([2600.0, 2601.0])
+las.gps_time = np.array([400825.5, 400825.6])
+las.write(f"{root}/formats/nocrs.las")
 
 rows = ["file,index,x,y,z,gps_time,intensity,return_number,number_of_returns,classification,scan_angle_deg,point_source_id"]
 files = sorted(glob.glob(f"{root}/*.la[sz]") + glob.glob(f"{root}/formats/*.la[sz]") + glob.glob("tests/data/leeward/*.las"))

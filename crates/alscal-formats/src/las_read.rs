@@ -94,6 +94,7 @@ pub struct LasReader {
     data: PointData,
     info: LasInfo,
     read: u64,
+    failed: bool,
 }
 
 impl std::fmt::Debug for LasReader {
@@ -176,7 +177,11 @@ impl LasReader {
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
         let file = std::fs::File::open(&path).map_err(|e| FormatError::io(&path, e))?;
-        let reader = Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(|e| las_error(&path, e))?;
+        let opened = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            Reader::new(std::io::BufReader::with_capacity(1 << 20, file))
+        }))
+        .map_err(|_| FormatError::invalid(&path, "not a valid LAS/LAZ file: the header decoder failed"))?;
+        let reader = opened.map_err(|e| las_error(&path, e))?;
         let h = reader.header();
         let fmt = h.point_format();
         let t = h.transforms();
@@ -230,6 +235,7 @@ impl LasReader {
             data,
             info,
             read: 0,
+            failed: false,
         })
     }
 
@@ -305,7 +311,26 @@ impl LasReader {
         if n == 0 {
             return Ok(0);
         }
-        let got = self.reader.fill_points(n, &mut self.data).map_err(|e| match e {
+        if self.failed {
+            return Err(FormatError::invalid(&self.path, "reading stopped at an earlier error"));
+        }
+        // The LAZ decoder (laz 0.13) can panic on corrupt data (an integer overflow in its GPS
+        // time model, with overflow checks on): contain it and report the file as corrupt.
+        let reader = &mut self.reader;
+        let data = &mut self.data;
+        let filled = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| reader.fill_points(n, data)));
+        let filled = match filled {
+            Ok(r) => r,
+            Err(_) => {
+                self.failed = true;
+                return Err(FormatError::record(
+                    &self.path,
+                    self.read + 1,
+                    "corrupt point data (the LAS/LAZ decoder failed)",
+                ));
+            }
+        };
+        let got = filled.map_err(|e| match e {
             las::Error::Io(io) => FormatError::record(
                 &self.path,
                 self.read + 1,

@@ -42,7 +42,8 @@ fn read_las_all(path: &Path) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, .. ProptestConfig::default() })]
+    // A fixed seed: CI runs the same 200 cases every time (deterministic, as the project requires).
+    #![proptest_config(ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(20261213), .. ProptestConfig::default() })]
 
     #[test]
     fn sbet_and_smrmsg_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..1000)) {

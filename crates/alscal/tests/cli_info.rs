@@ -77,6 +77,8 @@ fn las_files_are_described_as_their_sources_state() {
         v["gps_time"]["last"].as_f64().unwrap(),
     );
     assert!(t0 >= 400825.0 && t1 <= 400826.0);
+    let v = info("tests/data/las/formats/nocrs.las");
+    assert!(v["crs"]["error"].as_str().unwrap().contains("no CRS"));
     let v = info("tests/data/leeward/points_ecef.las");
     assert_eq!(v["crs"]["epsg"], 4978);
     // One file per point format 0–10 (laspy-written).

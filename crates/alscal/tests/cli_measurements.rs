@@ -316,6 +316,17 @@ fn bad_inputs_are_clear_errors() {
         "{e}"
     );
     assert!(!out.exists());
+    // A LAS file without a CRS: said, not guessed.
+    let o = measurements(
+        &repo().join("tests/data/las/formats/nocrs.las"),
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &out,
+        &[],
+    );
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("nocrs.las") && e.contains("no CRS"), "{e}");
     // Unsupported output extension.
     let o = measurements(
         &d.join("points.las"),

@@ -24,7 +24,9 @@ use std::path::{Path, PathBuf};
 /// heights, nodata).
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// The file.
+    /// The file, by extension: .las/.laz; .sbet/.out (SBET, or SMRMSG when the name contains
+    /// "smrmsg"); .csv/.txt (trajectory or measurements, by header); .alsm; .toml (system);
+    /// .tif/.tiff (GeoTIFF DEM).
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
     /// Print JSON (one object) instead of text.
@@ -205,7 +207,7 @@ fn cadence(times: &[f64]) -> Value {
     if times.len() < 2 {
         return json!({ "records": times.len() });
     }
-    let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    let dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
     let mut sorted = dts.clone();
     sorted.sort_by(|a, b| a.total_cmp(b));
     let median = sorted[sorted.len() / 2];
@@ -220,7 +222,6 @@ fn cadence(times: &[f64]) -> Value {
         Some(x) if x.1 >= g.1 => Some(x),
         _ => Some(g),
     });
-    dts.clear();
     json!({
         "records": times.len(),
         "median_interval_s": median,
