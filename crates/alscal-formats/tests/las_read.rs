@@ -139,3 +139,34 @@ fn truncated_and_garbage_files_are_errors_naming_the_file() {
     let e = LasReader::open(&junk).unwrap_err().to_string();
     assert!(e.contains("junk.las") && e.contains("LAS"), "{e}");
 }
+
+#[test]
+fn corrupt_laz_data_is_an_error_not_a_panic() {
+    // Byte 2075 of pf8.laz set to 0 (found by a scan over single-byte damage) makes laz 0.13's
+    // point 6 GPS-time model overflow an integer multiplication: a panic in builds with overflow
+    // checks (debug), wrapped arithmetic in release. Either way the reader must not panic.
+    let mut bytes = std::fs::read(repo().join("tests/data/las/formats/pf8.laz")).unwrap();
+    bytes[2075] = 0;
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("damaged.laz");
+    std::fs::write(&p, &bytes).unwrap();
+    let mut r = LasReader::open(&p).unwrap();
+    let mut buf = Vec::new();
+    let mut error = None;
+    for _ in 0..10 {
+        match r.next_chunk(&mut buf, 100) {
+            Ok(0) => break,
+            Ok(_) => {}
+            Err(e) => {
+                error = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    if cfg!(debug_assertions) {
+        let e = error.expect("the overflow is caught and reported");
+        assert!(e.contains("damaged.laz") && e.contains("decoder failed"), "{e}");
+        // And the reader stays stopped.
+        assert!(r.next_chunk(&mut buf, 100).is_err());
+    }
+}
