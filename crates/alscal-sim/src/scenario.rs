@@ -131,9 +131,10 @@ pub enum RoofKind {
     Hipped,
 }
 
-/// One explicitly placed building (`[[buildings.list]]`).
+/// One explicitly placed building (`[[buildings.list]]`; keys left out take the values of
+/// [`BuildingSpec::default`]: a 20 m × 12 m gabled house at the origin).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct BuildingSpec {
     /// Footprint centre `[east, north]`, metres from the scene origin.
     pub centre: [f64; 2],
@@ -148,8 +149,21 @@ pub struct BuildingSpec {
     /// Roof shape.
     pub roof: RoofKind,
     /// Ridge height above the eaves (ignored for flat roofs), metres.
-    #[serde(default)]
     pub roof_height: f64,
+}
+
+impl Default for BuildingSpec {
+    fn default() -> Self {
+        Self {
+            centre: [0.0, 0.0],
+            length: 20.0,
+            width: 12.0,
+            azimuth: 0.0,
+            wall_height: 6.0,
+            roof: RoofKind::Gabled,
+            roof_height: 3.0,
+        }
+    }
 }
 
 /// `[buildings]`: random buildings in an area, plus an explicit list.
@@ -202,17 +216,27 @@ pub enum HeightReference {
     Ellipsoid,
 }
 
-/// One explicit strip (`[[flight.strips]]`).
+/// One explicit strip (`[[flight.strips]]`; keys left out take the values of
+/// [`StripSpec::default`]: 1 km northwards through the origin at `flight.height`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct StripSpec {
     /// Start `[east, north]`, metres from the scene origin.
     pub start: [f64; 2],
     /// End `[east, north]`, metres.
     pub end: [f64; 2],
     /// Flying height (metres, `flight.height_reference`); default `flight.height`.
-    #[serde(default)]
     pub height: Option<f64>,
+}
+
+impl Default for StripSpec {
+    fn default() -> Self {
+        Self {
+            start: [0.0, -500.0],
+            end: [0.0, 500.0],
+            height: None,
+        }
+    }
 }
 
 /// `[flight.area]`: parallel strips covering a rectangle.
@@ -233,7 +257,7 @@ pub struct AreaConfig {
     pub side_overlap: f64,
     /// Fly every other strip in the opposite direction.
     pub alternate: bool,
-    /// Number of cross strips (perpendicular, through the centre) after the parallel ones.
+    /// Number of cross strips (perpendicular, through the centre, `width` + half a swath long) after the parallel ones.
     pub cross_strips: usize,
     /// Flying height of the cross strips (metres, `flight.height_reference`); default `flight.height`.
     pub cross_height: Option<f64>,
@@ -289,9 +313,9 @@ impl Default for FlightConfig {
     }
 }
 
-/// `[dynamics]`: the aircraft's motion about the plan. Turbulence is second-order
-/// Gauss–Markov noise (two cascaded first-order filters) with the given standard deviation
-/// and correlation time.
+/// `[dynamics]`: the aircraft's motion about the plan. Turbulence is third-order Gauss–Markov
+/// noise (three cascaded first-order filters of the given time constant) with the given standard
+/// deviation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsConfig {
@@ -307,15 +331,15 @@ pub struct DynamicsConfig {
     pub pitch_sigma: f64,
     /// Heading turbulence σ, degrees.
     pub heading_sigma: f64,
-    /// Attitude turbulence correlation time, s.
+    /// Attitude turbulence filter time constant, s.
     pub attitude_tau: f64,
     /// Altitude variation σ, metres.
     pub altitude_sigma: f64,
-    /// Altitude variation correlation time, s.
+    /// Altitude variation filter time constant, s.
     pub altitude_tau: f64,
     /// Cross-track deviation σ, metres.
     pub lateral_sigma: f64,
-    /// Cross-track deviation correlation time, s.
+    /// Cross-track deviation filter time constant, s.
     pub lateral_tau: f64,
 }
 
@@ -547,7 +571,7 @@ impl<'de> Deserialize<'de> for ErrorsConfig {
 pub enum DriftModel {
     /// No drift.
     None,
-    /// `δ(t) = rate · (t − t_strip)`, restarting at each strip.
+    /// `δ(t) = rate · (t − t_k)`, restarting at `t_k`, the middle of the turn before strip `k` (the flight's start for the first).
     Linear,
     /// A random walk restarting from zero at each strip: σ grows as `sigma · √(t/1 h)`.
     RandomWalk,
@@ -561,7 +585,7 @@ pub enum DriftModel {
 pub struct TimeVaryingConfig {
     /// `none`, `linear`, `random_walk` or `gauss_markov`.
     pub ins_drift: DriftModel,
-    /// Linear drift rate about north, east, down, degrees per hour.
+    /// Linear drift rate about north, east, down, degrees per hour (restarting in the turn before each strip).
     pub ins_drift_rate: [f64; 3],
     /// Random walk: degrees per √hour; Gauss–Markov: steady-state σ, degrees (north, east, down).
     pub ins_drift_sigma: [f64; 3],
@@ -762,6 +786,14 @@ impl Scenario {
                 return Err(e(k, "ranges are [min, max] with 0 < min ≤ max"));
             }
         }
+        for (i, x) in b.list.iter().enumerate() {
+            if !(x.length > 0.0 && x.width > 0.0 && x.wall_height > 0.0 && x.roof_height >= 0.0) {
+                return Err(e(
+                    format!("buildings.list[{i}]"),
+                    "length, width and wall_height must be positive, roof_height not negative",
+                ));
+            }
+        }
         if b.count > 0 && b.roofs.is_empty() {
             return Err(e("buildings.roofs", "needs at least one roof shape"));
         }
@@ -789,6 +821,40 @@ mod tests {
         let text = s.to_toml_string();
         let back = Scenario::from_toml_str(&text, Path::new("x.toml")).unwrap();
         assert_eq!(back, s);
+    }
+
+    #[test]
+    fn the_documented_scenario_is_the_default() {
+        // docs/simulator.md lists every key with its default: that block must parse (no unknown
+        // or misspelt key) into the built-in default scenario.
+        let doc = include_str!("../../../docs/simulator.md");
+        let start = doc.find("```toml\nseed = 42").expect("the scenario block") + "```toml\n".len();
+        let block = &doc[start..start + doc[start..].find("```").unwrap()];
+        let mut s = Scenario::from_toml_str(block, Path::new("docs/simulator.md")).unwrap();
+        assert_eq!(s.terrain.origin, Some([49.41, 8.69]));
+        s.terrain.origin = None;
+        assert_eq!(s, Scenario::default());
+    }
+
+    #[test]
+    fn list_entries_take_defaults_and_reject_unknown_keys() {
+        let s = Scenario::from_toml_str(
+            "[[buildings.list]]\ncentre = [10.0, 20.0]\nroof = \"hipped\"\n[[flight.strips]]\nend = [0.0, 800.0]\n",
+            Path::new("x.toml"),
+        )
+        .unwrap();
+        assert_eq!(s.buildings.list[0].centre, [10.0, 20.0]);
+        assert_eq!(s.buildings.list[0].length, 20.0);
+        assert_eq!(s.buildings.list[0].roof, RoofKind::Hipped);
+        assert_eq!(s.flight.strips[0].start, [0.0, -500.0]);
+        let e = Scenario::from_toml_str("[[buildings.list]]\nhight = 3\n", Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("hight"), "{e}");
+        let e = Scenario::from_toml_str("[[buildings.list]]\nwidth = -3\n", Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("buildings.list[0]"), "{e}");
     }
 
     #[test]
