@@ -207,6 +207,7 @@ mod tests {
         }
         // The brief asks for 0.1 mm; double precision at 6 km from ECEF coordinates of 6400 km
         // leaves about 1e-9 m of rounding per operation, so 1e-6 m is generous and still 100x tighter.
+        eprintln!("worst range, ρ·Δα, out-of-plane error {worst_range:.3e} m; point {worst_point:.3e} m");
         assert!(
             worst_range < 1e-6,
             "worst range/angle/out-of-plane error {worst_range} m"

@@ -159,6 +159,7 @@ fn leeward_round_trip_moves_each_point_by_its_out_of_plane_residual() {
         worst = worst.max(((e1 - e0).norm() - predicted).abs());
     }
     // CSV carries full precision; UTM ↔ geodetic round trips are sub-micrometre: 1 mm.
+    eprintln!("leeward: displacement predicted from the residual within {worst:.3e} m");
     assert!(worst < 1e-3, "worst {worst} m");
 }
 
@@ -246,6 +247,7 @@ fn synthetic_round_trip_reproduces_coordinates_and_measurements() {
             .zip(&q1)
             .map(|(a, b)| ((a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2) + (a[3] - b[3]).powi(2)).sqrt())
             .fold(0.0, f64::max);
+        eprintln!("{ext}: re-georeferenced points within {worst:.3e} m of the originals");
         assert!(worst < bound, "{ext}: worst {worst} m");
     }
 }
