@@ -40,6 +40,17 @@ enum Sink {
     Las(LasWriter, Vec<LasPoint>),
 }
 
+/// LAS coordinates of a point: as [`Crs::coordinates`], except that a geographic LAS stores
+/// longitude as x and latitude as y (ASPRS LAS 1.4, and what laspy and PDAL expect).
+#[inline]
+fn las_xyz(crs: &Crs, p: &Vector<Ecef>) -> [f64; 3] {
+    let c = crs.coordinates(p);
+    match crs {
+        Crs::Geodetic => [c[1], c[0], c[2]],
+        _ => c,
+    }
+}
+
 /// Output kind from the extension.
 fn output_kind(path: &Path) -> Result<&'static str> {
     match path
@@ -174,7 +185,7 @@ pub fn georeference(
                     .par_iter()
                     .zip(points[..n].par_iter())
                     .map(|(r, p)| LasPoint {
-                        xyz: crs.coordinates(&Vector::from_array(*p)),
+                        xyz: las_xyz(&crs, &Vector::from_array(*p)),
                         gps_time: r.time,
                         scan_angle_deg: r.scan_angle_deg,
                         intensity: r.intensity,

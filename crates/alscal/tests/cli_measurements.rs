@@ -340,3 +340,27 @@ fn bad_inputs_are_clear_errors() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("must end in .csv, .alsm, .las or .laz"));
 }
+
+#[test]
+fn geodetic_las_output_has_longitude_in_x() {
+    // ASPRS LAS: a geographic CRS stores longitude as x, latitude as y.
+    let dir = tempfile::tempdir().unwrap();
+    let (traj, meas, system) = synthetic(dir.path(), 400000.0);
+    let las = dir.path().join("g.las");
+    ok(georef(&meas, &traj, &system, &las, "geodetic"));
+    let csv = dir.path().join("g.csv");
+    ok(georef(&meas, &traj, &system, &csv, "geodetic"));
+    let (h, rows) = read_csv(&csv);
+    let mut r = alscal_formats::las_read::LasReader::open(&las).unwrap();
+    assert!(matches!(
+        r.crs().unwrap().kind,
+        alscal_formats::crs::PointKind::Geographic
+    ));
+    let mut pts = Vec::new();
+    r.next_chunk(&mut pts, 10).unwrap();
+    for (p, row) in pts.iter().zip(&rows) {
+        // 1e-9 degree scale: half a step.
+        assert!((p.xyz[0] - row[col(&h, "lon")]).abs() <= 0.5e-9 + 1e-12);
+        assert!((p.xyz[1] - row[col(&h, "lat")]).abs() <= 0.5e-9 + 1e-12);
+    }
+}
