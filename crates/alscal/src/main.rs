@@ -39,6 +39,8 @@ enum Command {
     Sensitivity(commands::sensitivity::SensitivityArgs),
     /// Simulate a survey (flight, scanner, terrain, buildings, every error) with its ground truth.
     Simulate(commands::simulate::SimulateArgs),
+    /// Per-point total propagated uncertainty (TPU) with a Monte Carlo check (docs/uncertainty.md).
+    Tpu(commands::tpu::TpuArgs),
 }
 
 fn main() -> ExitCode {
@@ -50,12 +52,30 @@ fn main() -> ExitCode {
         Command::Info(a) => commands::info::run(a),
         Command::Sensitivity(a) => commands::sensitivity::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Tpu(a) => commands::tpu::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes on one line, skipping a cause whose text the message already holds
+/// (library errors name their cause themselves: "file: No such file or directory").
+fn one_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line.replace('\n', " ")
 }

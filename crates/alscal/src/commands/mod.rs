@@ -5,3 +5,4 @@ pub mod info;
 pub mod measurements;
 pub mod sensitivity;
 pub mod simulate;
+pub mod tpu;
