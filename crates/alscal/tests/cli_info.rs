@@ -77,6 +77,8 @@ fn las_files_are_described_as_their_sources_state() {
         v["gps_time"]["last"].as_f64().unwrap(),
     );
     assert!(t0 >= 400825.0 && t1 <= 400826.0);
+    let v = info("tests/data/las/formats/nocrs.las");
+    assert!(v["crs"]["error"].as_str().unwrap().contains("no CRS"));
     let v = info("tests/data/leeward/points_ecef.las");
     assert_eq!(v["crs"]["epsg"], 4978);
     // One file per point format 0–10 (laspy-written).
@@ -122,6 +124,51 @@ fn trajectories_measurements_and_systems_are_described() {
     let v = info(t.to_str().unwrap());
     assert_eq!(v["gaps"], 1);
     assert_eq!(v["largest_gap"]["length_s"], 3.0);
+}
+
+#[test]
+fn smrmsg_files_are_described() {
+    use alscal_formats::smrmsg::{write_smrmsg, AccuracyRecord, ARCMIN};
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("smrmsg_flight.out");
+    let recs: Vec<AccuracyRecord> = (0..100)
+        .map(|i| AccuracyRecord {
+            time: 400825.0 + i as f64 * 0.01,
+            position_ned: [0.02, 0.03, 0.05 + i as f64 * 1e-3],
+            velocity_ned: [0.001, 0.001, 0.002],
+            attitude: [0.5 * ARCMIN, 0.5 * ARCMIN, 1.5 * ARCMIN],
+        })
+        .collect();
+    write_smrmsg(&p, &recs).unwrap();
+    let v = info(p.to_str().unwrap());
+    assert_eq!(v["kind"], "SMRMSG accuracy");
+    assert_eq!(v["records"], 100);
+    assert!((v["rate_hz"].as_f64().unwrap() - 100.0).abs() < 1e-6);
+    assert!((v["max_position_rms_ned_m"][2].as_f64().unwrap() - 0.149).abs() < 1e-12);
+    // 1.5 arc minutes is 0.025°.
+    assert!((v["max_attitude_rms_deg"][2].as_f64().unwrap() - 0.025).abs() < 1e-12);
+}
+
+#[test]
+fn geotiff_dems_are_described_as_their_sources_state() {
+    // README: 333×218 float32, geographic, about 10 m cells, origin (−87.509, 39.432), heights
+    // 138–168 m, nodata −999999.
+    let v = info("../shared/data/dem/dem-hills.tiff");
+    assert_eq!((v["columns"].as_u64(), v["rows"].as_u64()), (Some(333), Some(218)));
+    assert!(v["crs"]["type"].as_str().unwrap().starts_with("geographic"));
+    assert!((v["origin"][0].as_f64().unwrap() + 87.509).abs() < 1e-3);
+    assert!((v["origin"][1].as_f64().unwrap() - 39.432).abs() < 1e-3);
+    let h = &v["heights_m"];
+    assert!(h[0].as_f64().unwrap() >= 138.0 && h[1].as_f64().unwrap() <= 169.0);
+    assert!(v["nodata_cells"].as_u64().unwrap() > 0);
+    // README: 1041×713, 25 m cells, UTM 32N (EPSG:32632), 26.0 × 17.8 km, heights 34–581 m.
+    let v = info("../shared/data/helios/dem_hd.tif");
+    assert_eq!((v["columns"].as_u64(), v["rows"].as_u64()), (Some(1041), Some(713)));
+    assert_eq!(v["crs"]["epsg"], 32632);
+    assert_eq!(v["cell_size"][0], 25.0);
+    let w = v["extent"]["max"][0].as_f64().unwrap() - v["extent"]["min"][0].as_f64().unwrap();
+    assert!((w - 26_000.0).abs() < 30.0, "{w}");
+    assert_eq!(v["heights_m"], serde_json::json!([34.0, 581.0]));
 }
 
 #[test]

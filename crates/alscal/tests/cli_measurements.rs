@@ -159,6 +159,7 @@ fn leeward_round_trip_moves_each_point_by_its_out_of_plane_residual() {
         worst = worst.max(((e1 - e0).norm() - predicted).abs());
     }
     // CSV carries full precision; UTM ↔ geodetic round trips are sub-micrometre: 1 mm.
+    eprintln!("leeward: displacement predicted from the residual within {worst:.3e} m");
     assert!(worst < 1e-3, "worst {worst} m");
 }
 
@@ -246,6 +247,7 @@ fn synthetic_round_trip_reproduces_coordinates_and_measurements() {
             .zip(&q1)
             .map(|(a, b)| ((a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2) + (a[3] - b[3]).powi(2)).sqrt())
             .fold(0.0, f64::max);
+        eprintln!("{ext}: re-georeferenced points within {worst:.3e} m of the originals");
         assert!(worst < bound, "{ext}: worst {worst} m");
     }
 }
@@ -316,6 +318,17 @@ fn bad_inputs_are_clear_errors() {
         "{e}"
     );
     assert!(!out.exists());
+    // A LAS file without a CRS: said, not guessed.
+    let o = measurements(
+        &repo().join("tests/data/las/formats/nocrs.las"),
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &out,
+        &[],
+    );
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("nocrs.las") && e.contains("no CRS"), "{e}");
     // Unsupported output extension.
     let o = measurements(
         &d.join("points.las"),
@@ -326,4 +339,28 @@ fn bad_inputs_are_clear_errors() {
     );
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("must end in .csv, .alsm, .las or .laz"));
+}
+
+#[test]
+fn geodetic_las_output_has_longitude_in_x() {
+    // ASPRS LAS: a geographic CRS stores longitude as x, latitude as y.
+    let dir = tempfile::tempdir().unwrap();
+    let (traj, meas, system) = synthetic(dir.path(), 400000.0);
+    let las = dir.path().join("g.las");
+    ok(georef(&meas, &traj, &system, &las, "geodetic"));
+    let csv = dir.path().join("g.csv");
+    ok(georef(&meas, &traj, &system, &csv, "geodetic"));
+    let (h, rows) = read_csv(&csv);
+    let mut r = alscal_formats::las_read::LasReader::open(&las).unwrap();
+    assert!(matches!(
+        r.crs().unwrap().kind,
+        alscal_formats::crs::PointKind::Geographic
+    ));
+    let mut pts = Vec::new();
+    r.next_chunk(&mut pts, 10).unwrap();
+    for (p, row) in pts.iter().zip(&rows) {
+        // 1e-9 degree scale: half a step.
+        assert!((p.xyz[0] - row[col(&h, "lon")]).abs() <= 0.5e-9 + 1e-12);
+        assert!((p.xyz[1] - row[col(&h, "lat")]).abs() <= 0.5e-9 + 1e-12);
+    }
 }

@@ -20,10 +20,13 @@ use std::path::{Path, PathBuf};
 /// Describe a file: LAS/LAZ (points, version and point format, CRS, bounds, time span and scale,
 /// strips, scan angles), trajectory (SBET .sbet/.out or CSV: records, span, rate, gaps),
 /// SMRMSG accuracy (smrmsg*.out), measurements (.alsm or CSV: records, span, strips) or a
-/// system file (.toml: its contents).
+/// system file (.toml: its contents) or a GeoTIFF DEM (.tif/.tiff: size, CRS, cells, extent,
+/// heights, nodata).
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// The file.
+    /// The file, by extension: .las/.laz; .sbet/.out (SBET, or SMRMSG when the name contains
+    /// "smrmsg"); .csv/.txt (trajectory or measurements, by header); .alsm; .toml (system);
+    /// .tif/.tiff (GeoTIFF DEM).
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
     /// Print JSON (one object) instead of text.
@@ -90,10 +93,7 @@ pub fn describe(path: &Path) -> Result<Value> {
                 )
             }
         }
-        "tif" | "tiff" => bail!(
-            "{}: GeoTIFF DEMs are described once the DEM reader (alscal-dem) is merged",
-            path.display()
-        ),
+        "tif" | "tiff" => dem(path)?,
         e => bail!(
             "{}: unknown file type '.{e}' (alscal reads .las .laz .sbet .out .csv .alsm .toml)",
             path.display()
@@ -179,7 +179,17 @@ fn las(path: &Path) -> Result<Value> {
         "generating_software": info.generating_software,
     });
     v["gps_time"] = if info.has_gps_time && tmin.is_finite() {
-        time_json(info.time_scale, tmin, tmax)
+        let mut t = time_json(info.time_scale, tmin, tmax);
+        // The global-encoding bit is sometimes wrong: say so when the times contradict it.
+        let looks = TimeScale::guess_from_times(tmin, tmax);
+        if looks != info.time_scale {
+            t["warning"] = json!(format!(
+                "the header's global encoding says {} but the times look like {}",
+                info.time_scale.describe(),
+                looks.describe()
+            ));
+        }
+        t
     } else {
         Value::Null
     };
@@ -197,7 +207,7 @@ fn cadence(times: &[f64]) -> Value {
     if times.len() < 2 {
         return json!({ "records": times.len() });
     }
-    let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    let dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
     let mut sorted = dts.clone();
     sorted.sort_by(|a, b| a.total_cmp(b));
     let median = sorted[sorted.len() / 2];
@@ -212,7 +222,6 @@ fn cadence(times: &[f64]) -> Value {
         Some(x) if x.1 >= g.1 => Some(x),
         _ => Some(g),
     });
-    dts.clear();
     json!({
         "records": times.len(),
         "median_interval_s": median,
@@ -315,6 +324,31 @@ fn measurements(path: &Path) -> Result<Value> {
         }
     }
     Ok(v)
+}
+
+fn dem(path: &Path) -> Result<Value> {
+    let d = alscal_dem::geotiff::read_geotiff(path)?;
+    let (crs, epsg) = match d.georeference.crs {
+        alscal_dem::Crs::Geographic { epsg } => ("geographic (longitude, latitude in degrees)", epsg.map(u32::from)),
+        alscal_dem::Crs::Projected { epsg } => ("projected (easting, northing in metres)", Some(epsg as u32)),
+    };
+    let name = epsg
+        .and_then(|c| alscal_formats::crs::PointCrs::from_epsg(c).ok())
+        .map(|c| c.name);
+    let t = &d.georeference.transform;
+    let (x_min, x_max, y_min, y_max) = d.extent();
+    let heights = d.grid.min_max();
+    Ok(json!({
+        "kind": "GeoTIFF DEM",
+        "columns": d.grid.width(),
+        "rows": d.grid.height(),
+        "crs": {"type": crs, "epsg": epsg, "name": name},
+        "origin": [t.x0, t.y0],
+        "cell_size": [t.dx, t.dy],
+        "extent": {"min": [x_min, y_min], "max": [x_max, y_max]},
+        "heights_m": heights.map(|(a, b)| json!([a, b])).unwrap_or(Value::Null),
+        "nodata_cells": d.grid.nodata_count(),
+    }))
 }
 
 fn system(path: &Path) -> Result<Value> {
