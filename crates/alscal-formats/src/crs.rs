@@ -31,8 +31,8 @@
 //!   by about 1 m); definitions that need a grid (`+nadgrids`) are rejected.
 
 use alscal_model::frames::{Ecef, Vector};
-use alscal_model::geodesy::{ecef_to_geodetic, ecef_to_geodetic_trig, geodetic_to_ecef, Geodetic};
-use alscal_model::utm::{from_utm, to_utm, to_utm_trig, UtmZone};
+use alscal_model::geodesy::{ecef_to_geodetic, geodetic_to_ecef, Geodetic};
+use alscal_model::utm::{from_utm, to_utm, UtmZone};
 use std::sync::Arc;
 
 /// A requested output CRS, before the data has fixed an automatic UTM zone.
@@ -132,11 +132,7 @@ impl Crs {
                 let g = ecef_to_geodetic(p);
                 [g.lat.to_degrees(), g.lon.to_degrees(), g.height]
             }
-            Crs::Utm(z) => {
-                let (g, sl, cl) = ecef_to_geodetic_trig(p);
-                let (e, n) = to_utm_trig(sl, cl, g.lon, *z);
-                [e, n, g.height]
-            }
+            Crs::Utm(z) => alscal_model::utm::ecef_to_utm(p, *z),
         }
     }
     /// The EPSG code.

@@ -91,27 +91,78 @@ pub fn ecef_to_geodetic(p: &Vector<Ecef>) -> Geodetic {
 
 /// [`ecef_to_geodetic`], also returning the sine and cosine of the latitude (for callers
 /// that project the point next, such as UTM output).
-///
-/// Bowring's iteration from the parametric latitude: one round is good to 1 μm below 10 km of
-/// height (and 8 μm at 30 km); a second round, taken above 10 km or below −1 km, reaches
-/// machine precision.
 #[inline]
 pub fn ecef_to_geodetic_trig(p: &Vector<Ecef>) -> (Geodetic, f64, f64) {
+    let g = ecef_to_geodetic_sincos(p);
+    let lat = g.sin_lat.atan2(g.cos_lat);
+    let lon = p.v.y.atan2(p.v.x);
+    (
+        Geodetic {
+            lat,
+            lon,
+            height: g.height,
+        },
+        g.sin_lat,
+        g.cos_lat,
+    )
+}
+
+/// A geodetic position held as the sines and cosines of latitude and longitude.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct GeodeticSinCos {
+    /// sin φ.
+    pub sin_lat: f64,
+    /// cos φ (≥ 0).
+    pub cos_lat: f64,
+    /// sin λ.
+    pub sin_lon: f64,
+    /// cos λ.
+    pub cos_lon: f64,
+    /// Ellipsoidal height, metres.
+    pub height: f64,
+}
+
+/// (s, c) / √(s² + c²): the sine and cosine of `atan2(s, c)` without evaluating it.
+#[inline]
+fn unit(s: f64, c: f64) -> (f64, f64) {
+    let h = (s * s + c * c).sqrt();
+    if h > 0.0 {
+        (s / h, c / h)
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// ECEF → geodetic as sines and cosines, with no inverse trigonometric function: Bowring's
+/// iteration from the parametric latitude `tan β = z / ((1 − f) p)`,
+/// `tan φ = (z + e'² b sin³β) / (p − e² a cos³β)`, `tan β = (1 − f) tan φ`, each angle carried
+/// as its normalised (sine, cosine) pair. One round is good to 1 μm below 10 km of height (8 μm
+/// at 30 km); a second round, taken above 10 km or below −1 km, reaches machine precision. At
+/// the poles (p = 0) the longitude is taken as 0.
+#[inline]
+pub fn ecef_to_geodetic_sincos(p: &Vector<Ecef>) -> GeodeticSinCos {
     let (x, y, z) = (p.v.x, p.v.y, p.v.z);
-    let lon = y.atan2(x);
-    let r = x.hypot(y);
-    let mut beta = z.atan2((1.0 - WGS84_F) * r);
+    let r = (x * x + y * y).sqrt();
+    let (sin_lon, cos_lon) = unit(y, x);
+    let (mut sb, mut cb) = unit(z, (1.0 - WGS84_F) * r);
     let mut round = 0;
     loop {
-        let (sb, cb) = beta.sin_cos();
-        let lat = (z + WGS84_EP2 * WGS84_B * sb * sb * sb).atan2(r - WGS84_E2 * WGS84_A * cb * cb * cb);
-        let (sl, cl) = lat.sin_cos();
+        let (sl, cl) = unit(
+            z + WGS84_EP2 * WGS84_B * sb * sb * sb,
+            r - WGS84_E2 * WGS84_A * cb * cb * cb,
+        );
         let height = r * cl + z * sl - WGS84_A * (1.0 - WGS84_E2 * sl * sl).sqrt();
         round += 1;
         if round == 2 || (-1000.0..=10_000.0).contains(&height) {
-            return (Geodetic { lat, lon, height }, sl, cl);
+            return GeodeticSinCos {
+                sin_lat: sl,
+                cos_lat: cl,
+                sin_lon,
+                cos_lon,
+                height,
+            };
         }
-        beta = ((1.0 - WGS84_F) * sl).atan2(cl);
+        (sb, cb) = unit((1.0 - WGS84_F) * sl, cl);
     }
 }
 

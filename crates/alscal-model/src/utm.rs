@@ -121,8 +121,28 @@ pub fn to_utm(lat: f64, lon: f64, zone: UtmZone) -> (f64, f64) {
 /// [`to_utm`] from the latitude's sine and cosine (see `geodesy::ecef_to_geodetic_trig`).
 #[inline]
 pub fn to_utm_trig(sin_lat: f64, cos_lat: f64, lon: f64, zone: UtmZone) -> (f64, f64) {
+    let (sdl, cdl) = crate::geodesy::wrap_pi(lon - zone.central_meridian()).sin_cos();
+    to_utm_sincos(sin_lat, cos_lat, sdl, cdl, zone)
+}
+
+/// ECEF → UTM easting, northing and ellipsoidal height, with trigonometry only where the
+/// projection needs it (`geodesy::ecef_to_geodetic_sincos` gives latitude and longitude as
+/// sines and cosines; the longitude from the central meridian follows by the difference formulas).
+#[inline]
+pub fn ecef_to_utm(p: &crate::frames::Vector<crate::frames::Ecef>, zone: UtmZone) -> [f64; 3] {
+    let g = crate::geodesy::ecef_to_geodetic_sincos(p);
+    let (s0, c0) = zone.central_meridian().sin_cos();
+    let sdl = g.sin_lon * c0 - g.cos_lon * s0;
+    let cdl = g.cos_lon * c0 + g.sin_lon * s0;
+    let (e, n) = to_utm_sincos(g.sin_lat, g.cos_lat, sdl, cdl, zone);
+    [e, n, g.height]
+}
+
+/// The projection from sin φ, cos φ and the sine and cosine of the longitude from the central meridian.
+#[inline]
+pub fn to_utm_sincos(sin_lat: f64, cos_lat: f64, sin_dlon: f64, cos_dlon: f64, zone: UtmZone) -> (f64, f64) {
     let s = &*SERIES;
-    let dl = crate::geodesy::wrap_pi(lon - zone.central_meridian());
+    let (sdl, cdl) = (sin_dlon, cos_dlon);
     // Conformal latitude via τ' = tan χ (Karney eqs. 7–9), with τ = tan φ = sin φ / cos φ;
     // at the poles τ is infinite and so is τ', which gives ξ' = ±π/2 as it should.
     let tau = sin_lat / cos_lat;
@@ -130,7 +150,6 @@ pub fn to_utm_trig(sin_lat: f64, cos_lat: f64, lon: f64, zone: UtmZone) -> (f64,
     let sigma = (s.e * 0.5 * ((1.0 + es) / (1.0 - es)).ln()).sinh();
     let hyp = (1.0 + tau * tau).sqrt();
     let tau_p = tau * (1.0 + sigma * sigma).sqrt() - sigma * hyp;
-    let (sdl, cdl) = dl.sin_cos();
     let xi_p = tau_p.atan2(cdl);
     let eta_p = (sdl / (tau_p * tau_p + cdl * cdl).sqrt()).asinh();
     // ζ = ζ' + Σ αⱼ sin(2jζ') with ζ' = ξ' + iη', summed by Clenshaw's recurrence in complex

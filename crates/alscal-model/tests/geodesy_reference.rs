@@ -62,3 +62,23 @@ impl IntoEcef for nalgebra::Vector3<f64> {
         alscal_model::frames::Vector::from_raw(self)
     }
 }
+
+#[test]
+fn ecef_to_utm_matches_proj() {
+    // The trig-free path (sines and cosines carried through Bowring's iteration) against PROJ,
+    // for points up to 30 km above and 1 km below the ellipsoid.
+    let mut worst = 0.0f64;
+    for r in rows() {
+        if r[8].is_nan() {
+            continue;
+        }
+        let zone = UtmZone {
+            zone: r[6] as u8,
+            north: r[7] == 1.0,
+        };
+        let p = nalgebra::Vector3::new(r[3], r[4], r[5]).into_ecef();
+        let [e, n, h] = alscal_model::utm::ecef_to_utm(&p, zone);
+        worst = worst.max((e - r[8]).hypot(n - r[9])).max((h - r[2]).abs());
+    }
+    assert!(worst < 1e-4, "worst {worst} m");
+}
