@@ -1,0 +1,1160 @@
+//! The adjustment: Gauss-Newton with step control over the chosen system parameters and the
+//! plane unknowns, robust weights by iteratively reweighted least squares, the plane unknowns
+//! eliminated by a Schur complement, inside an outer loop that finds the patches again at the
+//! current estimates (docs/calibration.md).
+//!
+//! # Observation equation
+//!
+//! For a point `i` of any strip on patch `j` with plane `n_j · (x − c_j) = s_j` (local frame,
+//! `c_j` fixed, `n_j` unit):
+//!
+//! ```text
+//! v_i = n_j · (x_i(θ) − c_j) − s_j,       x_i(θ) = R_ENU (P*_W(θ) − O)
+//! ∂v/∂θ_k = n_jᵀ R_ENU ∂P*_W/∂p_k / c_k     (analytic, alscal_model::jacobian, at the current θ)
+//! ∂v/∂(a, b, s) = (t₁ · (x − c), t₂ · (x − c), −1)    (n ← normalise(n + a t₁ + b t₂), s ← s + δs)
+//! ```
+//!
+//! `θ_k` is a (possibly combined) parameter whose change moves member `p_k` with coefficient `c_k`
+//! ([`crate::unknowns`]).
+//!
+//! # Normal equations and the Schur complement
+//!
+//! With `A` the rows over θ and `B_j` those over plane `j`, `W` the weights:
+//!
+//! ```text
+//! [ N_θθ   N_θp ] [δθ]   [b_θ]        S  = N_θθ − Σ_j N_θj N_jj⁻¹ N_jθ
+//! [ N_pθ   N_pp ] [δp] = [b_p]   →    g  = b_θ − Σ_j N_θj N_jj⁻¹ b_j,     S δθ = g
+//!                                     δp_j = N_jj⁻¹ (b_j − N_jθ δθ)
+//! ```
+//!
+//! `N_pp` is block diagonal (one 3 × 3 block per plane), so the reduction costs one 3 × 3 inverse
+//! per plane and the dense system is only as large as the number of system parameters. Each plane's
+//! block is accumulated and reduced by one rayon task; nothing is allocated per observation.
+//!
+//! # Robust weights
+//!
+//! `w_i = ψ(v_i/σ̂)/(v_i/σ̂) / σ_p²`, `σ̂ = 1.4826 · median |v|` (recomputed after every step),
+//! Tukey's biweight (`c = 4.685`, zero weight beyond: counted as outliers) or Huber's (`k = 1.345`);
+//! `σ_p` is the a-priori point noise across a plane (median RMS of the seed fits).
+
+use crate::error::{CalibError, NullDirection};
+use crate::patches::{find_patches, PatchSet, PatchSettings, StripTrees};
+use crate::survey::Survey;
+use crate::unknowns::{exact_groups, resolve_list, ParamChoice, Unknown, LEVEL_FLIGHT_PAIRS};
+use alscal_model::georef::Georeferencer;
+use alscal_model::jacobian::JacobianEvaluator;
+use alscal_model::params::{Param, N_PARAMS};
+use alscal_model::system::SystemModel;
+use alscal_sensitivity::correlation::{analyse_design, CorrelationReport, DesignNormals, NormalMatrix};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Most system unknowns in one adjustment.
+pub const MAX_UNKNOWNS: usize = 32;
+
+/// The robust weight function.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Robust {
+    /// Plain least squares.
+    None,
+    /// Huber, k = 1.345.
+    Huber,
+    /// Tukey's biweight, c = 4.685.
+    Tukey,
+}
+
+impl Robust {
+    /// `(weight, ρ)` for a standardised residual `e = v/σ̂`.
+    #[inline]
+    pub fn weight_rho(self, e: f64) -> (f64, f64) {
+        match self {
+            Robust::None => (1.0, 0.5 * e * e),
+            Robust::Huber => {
+                const K: f64 = 1.345;
+                let a = e.abs();
+                if a <= K {
+                    (1.0, 0.5 * e * e)
+                } else {
+                    (K / a, K * a - 0.5 * K * K)
+                }
+            }
+            Robust::Tukey => {
+                const C: f64 = 4.685;
+                let u = e / C;
+                if u.abs() >= 1.0 {
+                    (0.0, C * C / 6.0)
+                } else {
+                    let t = 1.0 - u * u;
+                    (t * t, C * C / 6.0 * (1.0 - t * t * t))
+                }
+            }
+        }
+    }
+}
+
+/// Standardised residual beyond which an observation is counted as an outlier.
+pub const OUTLIER_LIMIT: f64 = 4.685;
+
+/// Settings of the adjustment.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+pub struct Settings {
+    /// Robust weights.
+    pub robust: Robust,
+    /// Most observations (strip-to-strip); beyond it every k-th patch is kept.
+    pub max_observations: usize,
+    /// Most outer (patch-finding) iterations.
+    pub max_outer: usize,
+    /// Most Gauss-Newton iterations per outer iteration.
+    pub max_inner: usize,
+    /// The patch search.
+    pub patches: PatchSettings,
+    /// Gate across the plane in the first outer iteration, metres.
+    pub initial_gate: f64,
+    /// Narrowest gate, metres.
+    pub min_gate: f64,
+    /// A parameter is taken as determined while its standard deviation is at most this times its
+    /// typical size (auto choice and level-flight merges).
+    pub max_sigma_ratio: f64,
+    /// A requested parameter whose standard deviation exceeds this times its typical size makes the
+    /// design unobservable.
+    pub unobservable_sigma_ratio: f64,
+    /// Inner iterations stop when every step is below this fraction of its standard deviation.
+    pub step_tolerance: f64,
+    /// Outer iterations stop when the estimates moved less than this fraction of their standard
+    /// deviations over one outer iteration.
+    pub outer_tolerance: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            robust: Robust::Tukey,
+            max_observations: 600_000,
+            max_outer: 6,
+            max_inner: 6,
+            patches: PatchSettings::default(),
+            initial_gate: 5.0,
+            min_gate: 0.3,
+            max_sigma_ratio: 0.3,
+            unobservable_sigma_ratio: 3.0,
+            step_tolerance: 0.02,
+            outer_tolerance: 0.1,
+        }
+    }
+}
+
+/// A control point or plane in the local frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlTarget {
+    /// Its id.
+    pub id: String,
+    /// Position, local frame (for a plane: the centroid of its points).
+    pub position: Vector3<f64>,
+    /// Standard deviation of its height across the surface, metres.
+    pub sigma: f64,
+    /// For a control plane: its normal and extent (metres); the normal is then held (with a prior).
+    pub plane: Option<(Vector3<f64>, f64)>,
+}
+
+/// The state of one plane unknown.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub(crate) struct PlaneState {
+    pub n: Vector3<f64>,
+    pub c: Vector3<f64>,
+    pub s: f64,
+    t1: Vector3<f64>,
+    t2: Vector3<f64>,
+    /// `(σ of s, optional (target normal, σ of the tilt in radians))` for a control.
+    prior: Option<(f64, Option<(Vector3<f64>, f64)>)>,
+}
+
+impl PlaneState {
+    fn new(n: Vector3<f64>, c: Vector3<f64>) -> Self {
+        let n = n.normalize();
+        let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let t1 = n.cross(&helper).normalize();
+        let t2 = n.cross(&t1);
+        Self {
+            n,
+            c,
+            s: 0.0,
+            t1,
+            t2,
+            prior: None,
+        }
+    }
+    fn updated(&self, a: f64, b: f64, ds: f64) -> Self {
+        let mut p = PlaneState::new(self.n + self.t1 * a + self.t2 * b, self.c);
+        p.s = self.s + ds;
+        p.prior = self.prior;
+        p
+    }
+}
+
+/// One logged iteration.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IterationLog {
+    /// Outer iteration (patches found again).
+    pub outer: usize,
+    /// Gauss-Newton iteration within it.
+    pub inner: usize,
+    /// Patches.
+    pub patches: usize,
+    /// Observations.
+    pub observations: usize,
+    /// Gate, metres.
+    pub gate: f64,
+    /// Robust residual scale after the step, metres.
+    pub sigma_robust: f64,
+    /// Outliers after the step.
+    pub outliers: usize,
+    /// Step length used (1 = full Gauss-Newton step).
+    pub step: f64,
+    /// Largest step over its standard deviation.
+    pub max_step_sigma: f64,
+}
+
+/// One estimated parameter.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Estimate {
+    /// The unknown (component or combination).
+    pub name: String,
+    /// Members and coefficients.
+    pub members: Vec<(String, f64)>,
+    /// The member the estimate was applied to in the calibrated system.
+    pub applied_to: String,
+    /// Unit.
+    pub unit: String,
+    /// Value before (from the input system), in `unit`.
+    pub initial: f64,
+    /// Estimated value.
+    pub estimate: f64,
+    /// Its standard deviation.
+    pub sigma: f64,
+    /// Typical size.
+    pub typical: f64,
+    /// Why members were merged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub merged_because: Option<String>,
+}
+
+/// The result of a calibration.
+#[derive(Clone, Debug, Serialize)]
+pub struct Calibration {
+    /// The estimates.
+    pub estimates: Vec<Estimate>,
+    /// Correlation of the estimates (rows and columns as `estimates`).
+    pub correlation: Vec<Vec<f64>>,
+    /// A-posteriori standard deviation of unit weight.
+    pub sigma0: f64,
+    /// A-priori point noise across a plane, metres.
+    pub sigma_point_apriori: f64,
+    /// A-posteriori point noise across a plane (σ0 · σ_p), metres.
+    pub sigma_point: f64,
+    /// The iterations.
+    pub iterations: Vec<IterationLog>,
+    /// Observations in the final adjustment.
+    pub observations: usize,
+    /// Strip-to-strip patches (plane unknowns) in the final adjustment.
+    pub patches: usize,
+    /// Control targets used.
+    pub control_targets: usize,
+    /// Outliers (|v| > 4.685 σ̂) in the final adjustment.
+    pub outliers: usize,
+    /// Condition number of the reduced normal matrix (parameters scaled to unit diagonal).
+    pub condition_number: f64,
+    /// Redundancy (observations − unknowns).
+    pub redundancy: usize,
+    /// True if the outer loop converged before its limit.
+    pub converged: bool,
+    /// Merges decided from the design (level flight), in words.
+    pub design_merges: Vec<String>,
+    /// Warnings.
+    pub warnings: Vec<String>,
+    /// The sensitivity analysis's recommendation when `--params auto`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub selection: Option<CorrelationReport>,
+    /// The calibrated system.
+    #[serde(skip)]
+    pub system: SystemModel,
+    /// The final patches (for discrepancy statistics).
+    #[serde(skip)]
+    pub patch_set: PatchSet,
+}
+
+/// Everything the linearisation reads.
+struct Ctx<'a> {
+    survey: &'a Survey,
+    set: &'a PatchSet,
+    sigma_p: f64,
+    robust: Robust,
+}
+
+/// Unknown columns: index into the Jacobian and the factor 1/c.
+fn columns(unknowns: &[Unknown]) -> Vec<(usize, f64)> {
+    unknowns
+        .iter()
+        .map(|u| (u.apply_to.index(), 1.0 / u.apply_coefficient()))
+        .collect()
+}
+
+/// The reduced normal equations.
+struct Linearized {
+    k: usize,
+    /// Reduced normal matrix S (k × k, row-major).
+    s: Vec<f64>,
+    /// Reduced right-hand side.
+    g: Vec<f64>,
+    /// Diagonal of N_θθ before the reduction.
+    diag: Vec<f64>,
+    /// Per plane: N_pp⁻¹ (9), N_pθ (3k), b_p (3).
+    blocks: Vec<f64>,
+    /// Σ w v² (weights with 1/σ_p²).
+    wvv: f64,
+    /// Observations with non-zero weight.
+    used: usize,
+}
+
+fn block_len(k: usize) -> usize {
+    12 + 3 * k
+}
+
+#[derive(Clone)]
+struct Acc {
+    s: Vec<f64>,
+    g: Vec<f64>,
+    diag: Vec<f64>,
+    wvv: f64,
+    used: usize,
+}
+
+impl Acc {
+    fn new(k: usize) -> Self {
+        Self {
+            s: vec![0.0; k * k],
+            g: vec![0.0; k],
+            diag: vec![0.0; k],
+            wvv: 0.0,
+            used: 0,
+        }
+    }
+    fn merge(mut self, o: Acc) -> Acc {
+        for (a, b) in self.s.iter_mut().zip(&o.s) {
+            *a += b;
+        }
+        for (a, b) in self.g.iter_mut().zip(&o.g) {
+            *a += b;
+        }
+        for (a, b) in self.diag.iter_mut().zip(&o.diag) {
+            *a += b;
+        }
+        self.wvv += o.wvv;
+        self.used += o.used;
+        self
+    }
+}
+
+fn linearize(ctx: &Ctx, system: &SystemModel, unknowns: &[Unknown], planes: &[PlaneState], sigma_hat: f64) -> Linearized {
+    let k = unknowns.len();
+    assert!(k <= MAX_UNKNOWNS);
+    let cols = columns(unknowns);
+    let jac = JacobianEvaluator::new(system);
+    let dt = jac.georeferencer().time_offset;
+    let survey = ctx.survey;
+    let frame = &survey.frame;
+    let bl = block_len(k);
+    let mut blocks = vec![0.0; planes.len() * bl];
+    let inv_sp2 = 1.0 / (ctx.sigma_p * ctx.sigma_p);
+    let acc = ctx
+        .set
+        .patches
+        .par_iter()
+        .zip(planes.par_iter())
+        .zip(blocks.par_chunks_mut(bl))
+        .fold(
+            || Acc::new(k),
+            |mut acc, ((patch, pl), blk)| {
+                let n_ecef = frame.r.transpose() * pl.n;
+                let mut npp = Matrix3::<f64>::zeros();
+                let mut bp = Vector3::<f64>::zeros();
+                let (npt, rest) = blk[9..].split_at_mut(3 * k);
+                npt.iter_mut().for_each(|x| *x = 0.0);
+                let mut a = [0.0f64; MAX_UNKNOWNS];
+                let mut hint = 0usize;
+                for &oi in &ctx.set.obs[patch.start as usize..patch.end as usize] {
+                    let m = &survey.measurements[oi as usize];
+                    let t = m.time + dt;
+                    let (Ok(pose), Ok(rate)) = (survey.trajectory.interpolate_hinted(t, &mut hint), survey.trajectory.rate(t))
+                    else {
+                        continue;
+                    };
+                    let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle);
+                    let x = frame.to_local(&pj.point);
+                    let d = x - pl.c;
+                    let v = pl.n.dot(&d) - pl.s;
+                    let (rw, _) = ctx.robust.weight_rho(v / sigma_hat);
+                    let w = rw * inv_sp2;
+                    if w <= 0.0 {
+                        continue;
+                    }
+                    for (j, (ci, f)) in cols.iter().enumerate() {
+                        let c = pj.columns.column(*ci);
+                        a[j] = (n_ecef.x * c[0] + n_ecef.y * c[1] + n_ecef.z * c[2]) * f;
+                    }
+                    let b = Vector3::new(pl.t1.dot(&d), pl.t2.dot(&d), -1.0);
+                    for i in 0..k {
+                        let wai = w * a[i];
+                        acc.diag[i] += wai * a[i];
+                        acc.g[i] -= wai * v;
+                        let row = &mut acc.s[i * k..(i + 1) * k];
+                        for j in 0..k {
+                            row[j] += wai * a[j];
+                        }
+                        for r in 0..3 {
+                            npt[r * k + i] += w * b[r] * a[i];
+                        }
+                    }
+                    npp += b * b.transpose() * w;
+                    bp -= b * (w * v);
+                    acc.wvv += w * v * v;
+                    acc.used += 1;
+                }
+                // Control priors on the plane: s = 0 (σ_s), and the normal (σ_tilt).
+                if let Some((sig_s, tilt)) = pl.prior {
+                    let ws = 1.0 / (sig_s * sig_s);
+                    npp[(2, 2)] += ws;
+                    bp[2] -= ws * pl.s;
+                    acc.wvv += ws * pl.s * pl.s;
+                    if let Some((target, sig_t)) = tilt {
+                        let wt = 1.0 / (sig_t * sig_t);
+                        let (ea, eb) = (-pl.t1.dot(&target), -pl.t2.dot(&target));
+                        npp[(0, 0)] += wt;
+                        npp[(1, 1)] += wt;
+                        bp[0] -= wt * ea;
+                        bp[1] -= wt * eb;
+                        acc.wvv += wt * (ea * ea + eb * eb);
+                    }
+                }
+                let tr = npp.trace();
+                let inv = if tr > 0.0 {
+                    (npp + Matrix3::identity() * (1e-12 * tr)).try_inverse()
+                } else {
+                    None
+                };
+                let Some(inv) = inv else {
+                    blk.iter_mut().for_each(|x| *x = 0.0);
+                    return acc;
+                };
+                // Schur: S −= N_θp N_pp⁻¹ N_pθ, g −= N_θp N_pp⁻¹ b_p.
+                let mut m = [0.0f64; 3 * MAX_UNKNOWNS]; // N_pp⁻¹ N_pθ (3 × k)
+                for r in 0..3 {
+                    for j in 0..k {
+                        m[r * k + j] = (0..3).map(|q| inv[(r, q)] * npt[q * k + j]).sum();
+                    }
+                }
+                let ib = inv * bp;
+                for i in 0..k {
+                    for j in 0..k {
+                        acc.s[i * k + j] -= (0..3).map(|r| npt[r * k + i] * m[r * k + j]).sum::<f64>();
+                    }
+                    acc.g[i] -= (0..3).map(|r| npt[r * k + i] * ib[r]).sum::<f64>();
+                }
+                rest[..3].copy_from_slice(bp.as_slice());
+                blk[..9].copy_from_slice(inv.as_slice());
+                acc
+            },
+        )
+        .reduce(|| Acc::new(k), Acc::merge);
+    Linearized {
+        k,
+        s: acc.s,
+        g: acc.g,
+        diag: acc.diag,
+        blocks,
+        wvv: acc.wvv,
+        used: acc.used,
+    }
+}
+
+/// Residuals of every observation at a state, in parallel (into `out`).
+fn residuals(ctx: &Ctx, system: &SystemModel, planes: &[PlaneState], out: &mut Vec<f64>) {
+    let geo = Georeferencer::new(system);
+    let survey = ctx.survey;
+    out.resize(ctx.set.obs.len(), 0.0);
+    let set = ctx.set;
+    // Split `out` by patch ranges (patches are contiguous and in order).
+    let mut slices: Vec<&mut [f64]> = Vec::with_capacity(set.patches.len());
+    let mut rest: &mut [f64] = out.as_mut_slice();
+    for p in &set.patches {
+        let (a, b) = rest.split_at_mut((p.end - p.start) as usize);
+        slices.push(a);
+        rest = b;
+    }
+    slices
+        .into_par_iter()
+        .zip(set.patches.par_iter())
+        .zip(planes.par_iter())
+        .for_each(|((o, patch), pl)| {
+            let mut hint = 0;
+            for (v, &oi) in o.iter_mut().zip(&set.obs[patch.start as usize..patch.end as usize]) {
+                let x = survey.point(&geo, oi as usize, &mut hint);
+                *v = pl.n.dot(&(x - pl.c)) - pl.s;
+            }
+        });
+}
+
+/// 1.4826 · median |v| over the finite residuals (`scratch` reused).
+fn robust_scale(v: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(v.iter().filter(|x| x.is_finite()).map(|x| x.abs()));
+    if scratch.is_empty() {
+        return f64::NAN;
+    }
+    let mid = scratch.len() / 2;
+    let (_, m, _) = scratch.select_nth_unstable_by(mid, f64::total_cmp);
+    (1.4826 * *m).max(1e-6)
+}
+
+fn robust_cost(v: &[f64], sigma_hat: f64, robust: Robust) -> (f64, usize) {
+    v.par_iter()
+        .map(|x| {
+            if !x.is_finite() {
+                return (Robust::Tukey.weight_rho(1e9).1, 1);
+            }
+            let e = x / sigma_hat;
+            (robust.weight_rho(e).1, usize::from(e.abs() > OUTLIER_LIMIT))
+        })
+        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+/// The solved reduced system: eigen-decomposition of S in typical units scaled to unit diagonal.
+pub(crate) struct Solution {
+    /// Covariance factor S⁻¹ (written units), k × k (pseudo-inverse over the determined space).
+    pub inverse: DMatrix<f64>,
+    /// Near-null directions.
+    pub null: Vec<NullDirection>,
+    /// Parameters whose reduced diagonal vanished (absorbed by the planes, or unseen).
+    pub absorbed: Vec<usize>,
+    /// Condition number of the unit-diagonal matrix.
+    pub condition: f64,
+}
+
+const ABSORBED: f64 = 1e-9;
+/// A level-flight pair whose estimates correlate beyond this is merged: the design's roll and
+/// pitch motion is too small to separate them (the separate estimates would be more than three
+/// times as uncertain as their combination, a variance inflation of 1/(1 − r²) > 10).
+pub const LEVEL_FLIGHT_CORRELATION: f64 = 0.95;
+const NULL_EIGEN: f64 = 1e-9;
+
+fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
+    let k = lin.k;
+    let typ: Vec<f64> = unknowns.iter().map(|u| u.typical()).collect();
+    let mut absorbed = Vec::new();
+    let mut scale = vec![0.0; k];
+    for i in 0..k {
+        let sii = lin.s[i * k + i];
+        if !(sii > ABSORBED * lin.diag[i]) || sii <= 0.0 {
+            absorbed.push(i);
+        } else {
+            scale[i] = 1.0 / sii.sqrt();
+        }
+    }
+    let c = DMatrix::from_fn(k, k, |i, j| lin.s[i * k + j] * scale[i] * scale[j]);
+    let eig = c.symmetric_eigen();
+    let max = eig.eigenvalues.iter().cloned().fold(0.0, f64::max).max(1e-300);
+    let min = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| !absorbed.contains(j) || true)
+        .map(|(_, v)| *v)
+        .fold(f64::INFINITY, f64::min);
+    let mut inv_c = DMatrix::zeros(k, k);
+    let mut null = Vec::new();
+    for (j, &ev) in eig.eigenvalues.iter().enumerate() {
+        let v = eig.eigenvectors.column(j);
+        if ev > NULL_EIGEN * max {
+            inv_c += v * v.transpose() / ev;
+        } else if v.iter().zip(&scale).any(|(w, s)| w.abs() > 0.05 && *s > 0.0) {
+            // In typical units, for the report.
+            let mut w: Vec<f64> = (0..k).map(|i| v[i] * if scale[i] > 0.0 { 1.0 / (scale[i] * typ[i]) } else { 0.0 }).collect();
+            let norm = w.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-300);
+            w.iter_mut().for_each(|x| *x /= norm);
+            null.push(NullDirection {
+                singular_value: ev / max * k as f64,
+                parameters: (0..k).filter(|&i| w[i].abs() > 0.05).map(|i| (unknowns[i].name.clone(), w[i])).collect(),
+            });
+        }
+    }
+    let inverse = DMatrix::from_fn(k, k, |i, j| inv_c[(i, j)] * scale[i] * scale[j]);
+    Solution {
+        inverse,
+        null,
+        absorbed,
+        condition: if min > 0.0 { max / min } else { f64::INFINITY },
+    }
+}
+
+/// Checks that the design determines every unknown; merges the level-flight pairs it cannot
+/// separate. Returns the merges made (in words) or the reason it cannot be solved.
+fn check_design(
+    lin: &Linearized,
+    unknowns: &mut Vec<Unknown>,
+    settings: &Settings,
+) -> Result<Option<String>, CalibError> {
+    let k = lin.k;
+    let sol = solve_system(lin, unknowns);
+    // Level-flight pairs first: merge when the design cannot separate them.
+    for (pa, pb, why) in LEVEL_FLIGHT_PAIRS {
+        let (Some(ia), Some(ib)) = (
+            unknowns.iter().position(|u| u.contains(pa)),
+            unknowns.iter().position(|u| u.contains(pb)),
+        ) else {
+            continue;
+        };
+        if ia == ib {
+            continue;
+        }
+        let (saa, sbb, sab) = (lin.s[ia * k + ia], lin.s[ib * k + ib], lin.s[ia * k + ib]);
+        let sigs: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() / unknowns[i].typical()).collect();
+        let sig = |i: usize| sigs[i];
+        let cos = if saa > 0.0 && sbb > 0.0 { sab / (saa * sbb).sqrt() } else { 1.0 };
+        let (iaa, ibb, iab) = (sol.inverse[(ia, ia)], sol.inverse[(ib, ib)], sol.inverse[(ia, ib)]);
+        let r_est = if iaa > 0.0 && ibb > 0.0 { iab / (iaa * ibb).sqrt() } else { 1.0 };
+        let weak = r_est.abs() > LEVEL_FLIGHT_CORRELATION
+            || sol.absorbed.contains(&ia)
+            || sol.absorbed.contains(&ib)
+            || sig(ia) > settings.max_sigma_ratio
+            || sig(ib) > settings.max_sigma_ratio
+            || sol.null.iter().any(|n| {
+                n.parameters.iter().any(|(m, _)| *m == unknowns[ia].name)
+                    && n.parameters.iter().any(|(m, _)| *m == unknowns[ib].name)
+            });
+        if weak && cos.abs() > 0.9 {
+            let mut kappa = if saa > 0.0 { sab / saa } else { 1.0 };
+            if (kappa.abs() - 1.0).abs() < 0.05 || !kappa.is_finite() {
+                kappa = if kappa < 0.0 { -1.0 } else { 1.0 };
+            }
+            let other = unknowns[ib].clone();
+            let before = unknowns[ia].name.clone();
+            unknowns[ia].absorb(&other, kappa, why);
+            unknowns.remove(ib);
+            return Ok(Some(format!(
+                "{before} and {} merged into {} (separately: σ {:.2} and {:.2} × typical, correlation {:.4}): {why}",
+                other.name,
+                unknowns[if ib < ia { ia - 1 } else { ia }].name,
+                sig(ia),
+                sig(ib),
+                r_est
+            )));
+        }
+    }
+    let mut directions = sol.null.clone();
+    for &i in &sol.absorbed {
+        directions.push(NullDirection {
+            singular_value: 0.0,
+            parameters: vec![(unknowns[i].name.clone(), 1.0)],
+        });
+    }
+    if directions.is_empty() {
+        // Weakly determined: σ far above the typical size (with unit a-priori variance).
+        for i in 0..k {
+            let ratio = sol.inverse[(i, i)].max(0.0).sqrt() / unknowns[i].typical();
+            if ratio > settings.unobservable_sigma_ratio {
+                directions.push(NullDirection {
+                    singular_value: 1.0 / (ratio * ratio),
+                    parameters: vec![(unknowns[i].name.clone(), 1.0)],
+                });
+            }
+        }
+    }
+    if !directions.is_empty() {
+        let absorbed: Vec<String> = sol.absorbed.iter().map(|&i| unknowns[i].name.clone()).collect();
+        let mut advice = String::new();
+        if !absorbed.is_empty() {
+            advice.push_str(&format!(
+                "{} do not change the strip-to-strip discrepancies (a common shift or tilt of all strips is absorbed by the plane unknowns): add control points or leave them out. ",
+                absorbed.join(", ")
+            ));
+        }
+        advice.push_str(
+            "Directions that the observations cannot see are listed with their weights; to separate them fly strips in \
+             opposite and crossing directions, a second altitude, and include sloped surfaces (roofs) under the overlaps.",
+        );
+        return Err(CalibError::Unobservable { directions, advice });
+    }
+    Ok(None)
+}
+
+fn initial_planes(set: &PatchSet, controls: &[ControlTarget]) -> Vec<PlaneState> {
+    set.patches
+        .iter()
+        .map(|p| {
+            let mut s = PlaneState::new(p.normal, p.centre);
+            if let Some(ci) = p.control {
+                let c = &controls[ci as usize];
+                s = PlaneState::new(c.plane.map(|(n, _)| n).unwrap_or(p.normal), c.position);
+                s.prior = Some((c.sigma, c.plane.map(|(n, ext)| (n, (c.sigma / ext.max(1.0)).max(1e-6)))));
+            }
+            s
+        })
+        .collect()
+}
+
+/// Adds the control targets to a patch set: each becomes a plane through the target (prior on
+/// its offset, σ of the target; for a control plane also on its normal), observed by every
+/// strip's points around it.
+fn add_controls(set: &mut PatchSet, points: &[[f64; 3]], trees: &StripTrees, controls: &[ControlTarget], settings: &PatchSettings) {
+    let mut buf = Vec::new();
+    let radius = set.radius.max(2.0) * 1.5;
+    for (ci, c) in controls.iter().enumerate() {
+        let search = (radius * radius + set.gate * set.gate).sqrt();
+        let mut obs = Vec::new();
+        let mut normal = c.plane.map(|(n, _)| n);
+        let mut nstrips = 0u16;
+        for k in 0..trees.ids.len() {
+            trees.within(k, &c.position, search, settings.points_per_strip * 16, &mut buf);
+            let sel: Vec<u32> = buf
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    let d = Vector3::from(points[i as usize]) - c.position;
+                    d.xy().norm() <= radius && d.z.abs() <= set.gate
+                })
+                .collect();
+            if sel.len() < settings.min_points {
+                continue;
+            }
+            if normal.is_none() {
+                normal = crate::patches::fit_plane(sel.iter().map(|&i| Vector3::from(points[i as usize]))).map(|f| f.normal);
+            }
+            nstrips += 1;
+            let m = (settings.points_per_strip * 2).min(sel.len());
+            let mut sel = sel;
+            sel.sort_unstable();
+            obs.extend((0..m).map(|j| sel[j * sel.len() / m]));
+        }
+        if nstrips == 0 {
+            continue;
+        }
+        let start = set.obs.len() as u32;
+        set.obs.extend_from_slice(&obs);
+        set.patches.push(crate::patches::Patch {
+            centre: c.position,
+            normal: normal.unwrap_or(Vector3::z()),
+            seed_strip: u16::MAX,
+            start,
+            end: set.obs.len() as u32,
+            strips: nstrips,
+            fit_rms: f64::NAN,
+            control: Some(ci as u32),
+        });
+    }
+}
+
+/// Keeps every k-th patch so that at most `max` observations remain (spread over the survey).
+fn thin(set: &mut PatchSet, max: usize) {
+    if set.obs.len() <= max || max == 0 {
+        return;
+    }
+    let keep = max as f64 / set.obs.len() as f64;
+    let mut obs = Vec::with_capacity(max + 1024);
+    let mut patches = Vec::with_capacity((set.patches.len() as f64 * keep) as usize + 1);
+    let mut acc = 0.0;
+    for p in &set.patches {
+        acc += keep;
+        if acc >= 1.0 {
+            acc -= 1.0;
+            let mut q = *p;
+            q.start = obs.len() as u32;
+            obs.extend_from_slice(&set.obs[p.start as usize..p.end as usize]);
+            q.end = obs.len() as u32;
+            patches.push(q);
+        }
+    }
+    set.obs = obs;
+    set.patches = patches;
+}
+
+/// Finds the patches of the point cloud georeferenced with `system`.
+pub fn patches_at(
+    survey: &Survey,
+    system: &SystemModel,
+    controls: &[ControlTarget],
+    settings: &Settings,
+    gate: f64,
+    radius: Option<f64>,
+    points: &mut Vec<[f64; 3]>,
+) -> PatchSet {
+    survey.georeference_into(system, points);
+    let ids = survey.strip_ids();
+    let trees = StripTrees::build(points, &survey.strips, &ids);
+    let mut set = find_patches(points, &trees, &settings.patches, gate, radius);
+    thin(&mut set, settings.max_observations);
+    add_controls(&mut set, points, &trees, controls, &settings.patches);
+    set
+}
+
+/// Runs the sensitivity crate's recommendation on this design's reduced normal matrix.
+fn auto_select(
+    ctx: &Ctx,
+    system: &SystemModel,
+    planes: &[PlaneState],
+    sigma_hat: f64,
+    settings: &Settings,
+) -> (Vec<Unknown>, CorrelationReport, Vec<String>) {
+    let all: Vec<Unknown> = Param::ALL.iter().map(|p| Unknown::single(*p)).collect();
+    let lin = linearize(ctx, system, &all, planes, sigma_hat);
+    let mut normal = NormalMatrix::zeros();
+    let mut sum_sq = [0.0; N_PARAMS];
+    for i in 0..N_PARAMS {
+        let seen = lin.s[i * N_PARAMS + i] > ABSORBED * lin.diag[i];
+        for j in 0..N_PARAMS {
+            let seen_j = lin.s[j * N_PARAMS + j] > ABSORBED * lin.diag[j];
+            if seen && seen_j {
+                normal[(i, j)] = lin.s[i * N_PARAMS + j];
+            }
+        }
+        if seen {
+            sum_sq[i] = lin.s[i * N_PARAMS + i] * ctx.sigma_p * ctx.sigma_p;
+        }
+    }
+    let typical: [f64; N_PARAMS] = Param::ALL.map(|p| p.typical());
+    let normals = DesignNormals {
+        normal,
+        sum_sq,
+        observations: lin.used,
+        surfaces_seen: Vec::new(),
+    };
+    let report = analyse_design(system, &typical, &normals, settings.max_sigma_ratio);
+    let groups = exact_groups(system);
+    let mut unknowns: Vec<Unknown> = report
+        .recommended
+        .iter()
+        .filter_map(|r| groups.iter().find(|g| g.name == r.name).cloned())
+        .collect();
+    let mut merges = Vec::new();
+    // Level-flight identities the design cannot separate: report the kept one as the combination.
+    for ex in &report.excluded {
+        let Some(partner) = &ex.partner else { continue };
+        let Some(g_ex) = groups.iter().find(|g| g.name == ex.name) else { continue };
+        let Some(ip) = unknowns.iter().position(|u| u.name == *partner) else { continue };
+        for (pa, pb, why) in LEVEL_FLIGHT_PAIRS {
+            let pair = (unknowns[ip].contains(pa) && g_ex.contains(pb)) || (unknowns[ip].contains(pb) && g_ex.contains(pa));
+            if pair {
+                let before = unknowns[ip].name.clone();
+                unknowns[ip].absorb(g_ex, 1.0, why);
+                merges.push(format!("{before} and {} merged into {}: {why}", g_ex.name, unknowns[ip].name));
+            }
+        }
+    }
+    (unknowns, report, merges)
+}
+
+/// Calibrates: estimates the chosen parameters from the strips' overlaps (and control targets).
+pub fn calibrate(
+    survey: &Survey,
+    system0: &SystemModel,
+    choice: &ParamChoice,
+    controls: &[ControlTarget],
+    settings: &Settings,
+) -> Result<Calibration, CalibError> {
+    let mut points = Vec::new();
+    let mut gate = settings.initial_gate;
+    let trace = std::env::var_os("ALSCAL_CALIB_TRACE").is_some();
+    let clock = std::time::Instant::now();
+    let mut set = patches_at(survey, system0, controls, settings, gate, None, &mut points);
+    if trace {
+        eprintln!("[calib] patches {} in {:?}", set.patches.len(), clock.elapsed());
+    }
+    let radius = set.radius;
+    if set.patches.len() < 10 {
+        return Err(CalibError::TooFewObservations {
+            message: format!(
+                "{} planar patches seen by two or more strips (need 10): do the strips overlap, and is the terrain planar somewhere?",
+                set.patches.len()
+            ),
+        });
+    }
+    let sigma_p = if set.noise.is_finite() && set.noise > 0.0 { set.noise } else { 0.05 };
+    let mut planes = initial_planes(&set, controls);
+    let mut resid = Vec::new();
+    let mut scratch = Vec::new();
+    let mut warnings = Vec::new();
+    let mut design_merges = Vec::new();
+    let mut selection = None;
+    let mut sigma_hat;
+    {
+        let ctx = Ctx {
+            survey,
+            set: &set,
+            sigma_p,
+            robust: settings.robust,
+        };
+        residuals(&ctx, system0, &planes, &mut resid);
+        sigma_hat = robust_scale(&resid, &mut scratch);
+    }
+    let mut unknowns = match choice {
+        ParamChoice::List(names) => resolve_list(names, system0)?,
+        ParamChoice::Auto => {
+            let ctx = Ctx {
+                survey,
+                set: &set,
+                sigma_p,
+                robust: settings.robust,
+            };
+            let (u, report, merges) = auto_select(&ctx, system0, &planes, sigma_hat, settings);
+            design_merges.extend(merges);
+            selection = Some(report);
+            u
+        }
+    };
+    if unknowns.is_empty() {
+        return Err(CalibError::Setting {
+            name: "params",
+            message: "no parameter to estimate (auto found none that this design determines)".into(),
+        });
+    }
+    if unknowns.len() > MAX_UNKNOWNS {
+        return Err(CalibError::Setting {
+            name: "params",
+            message: format!("{} unknowns, at most {MAX_UNKNOWNS}", unknowns.len()),
+        });
+    }
+    // The design check, with level-flight merges, on the first linearisation.
+    loop {
+        let ctx = Ctx {
+            survey,
+            set: &set,
+            sigma_p,
+            robust: settings.robust,
+        };
+        let lin = linearize(&ctx, system0, &unknowns, &planes, sigma_hat);
+        match check_design(&lin, &mut unknowns, settings)? {
+            Some(m) => design_merges.push(m),
+            None => break,
+        }
+    }
+
+    let mut system = system0.clone();
+    let mut log = Vec::new();
+    let mut converged = false;
+    let mut last_sigma: Vec<f64> = vec![f64::INFINITY; unknowns.len()];
+    let mut previous_end: Option<Vec<f64>> = None;
+    for outer in 0..settings.max_outer {
+        if outer > 0 {
+            set = patches_at(survey, &system, controls, settings, gate, Some(radius), &mut points);
+            planes = initial_planes(&set, controls);
+            if trace {
+                eprintln!("[calib] outer {outer}: patches {} at {:?}", set.patches.len(), clock.elapsed());
+            }
+        }
+        let ctx = Ctx {
+            survey,
+            set: &set,
+            sigma_p,
+            robust: settings.robust,
+        };
+        residuals(&ctx, &system, &planes, &mut resid);
+        sigma_hat = robust_scale(&resid, &mut scratch);
+        for inner in 0..settings.max_inner {
+            let lin = linearize(&ctx, &system, &unknowns, &planes, sigma_hat);
+            let sol = solve_system(&lin, &unknowns);
+            let k = lin.k;
+            let dtheta: Vec<f64> = (0..k).map(|i| (0..k).map(|j| sol.inverse[(i, j)] * lin.g[j]).sum()).collect();
+            // Plane steps.
+            let bl = block_len(k);
+            let dplanes: Vec<[f64; 3]> = lin
+                .blocks
+                .par_chunks(bl)
+                .map(|blk| {
+                    let inv = Matrix3::from_column_slice(&blk[..9]);
+                    let npt = &blk[9..9 + 3 * k];
+                    let bp = Vector3::from_column_slice(&blk[9 + 3 * k..]);
+                    let mut rhs = bp;
+                    for r in 0..3 {
+                        rhs[r] -= (0..k).map(|j| npt[r * k + j] * dtheta[j]).sum::<f64>();
+                    }
+                    (inv * rhs).into()
+                })
+                .collect();
+            let (cost0, _) = robust_cost(&resid, sigma_hat, settings.robust);
+            let mut step = 1.0;
+            let mut trial_system;
+            let mut trial_planes;
+            loop {
+                trial_system = system.clone();
+                for (u, d) in unknowns.iter().zip(&dtheta) {
+                    u.add(&mut trial_system.errors, d * step);
+                }
+                trial_planes = planes
+                    .iter()
+                    .zip(&dplanes)
+                    .map(|(p, d)| p.updated(d[0] * step, d[1] * step, d[2] * step))
+                    .collect::<Vec<_>>();
+                residuals(&ctx, &trial_system, &trial_planes, &mut resid);
+                let (cost1, _) = robust_cost(&resid, sigma_hat, settings.robust);
+                if cost1 <= cost0 * (1.0 + 1e-12) || step < 0.1 {
+                    break;
+                }
+                step *= 0.5;
+            }
+            system = trial_system;
+            planes = trial_planes;
+            sigma_hat = robust_scale(&resid, &mut scratch);
+            let (_, outliers) = robust_cost(&resid, sigma_hat, settings.robust);
+            let redundancy = lin.used.saturating_sub(k + 3 * planes.len()).max(1);
+            let sigma0 = (lin.wvv / redundancy as f64).sqrt();
+            last_sigma = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() * sigma0).collect();
+            let max_step_sigma = dtheta
+                .iter()
+                .zip(&last_sigma)
+                .map(|(d, s)| (d * step).abs() / s.max(1e-300))
+                .fold(0.0, f64::max);
+            log.push(IterationLog {
+                outer,
+                inner,
+                patches: set.patches.len(),
+                observations: set.obs.len(),
+                gate,
+                sigma_robust: sigma_hat,
+                outliers,
+                step,
+                max_step_sigma,
+            });
+            if trace {
+                eprintln!("[calib] outer {outer} inner {inner} step {step} max {max_step_sigma:.3} at {:?}", clock.elapsed());
+            }
+            if max_step_sigma < settings.step_tolerance {
+                break;
+            }
+        }
+        // Converged when the estimates at the end of two outer iterations agree (the patches found
+        // again no longer move the solution) and the gate has stopped narrowing.
+        let end: Vec<f64> = unknowns.iter().map(|u| u.value(&system.errors)).collect();
+        let moved = previous_end.as_ref().map(|p| {
+            p.iter()
+                .zip(&end)
+                .zip(&last_sigma)
+                .map(|((a, b), sg)| (a - b).abs() / sg.max(1e-300))
+                .fold(0.0, f64::max)
+        });
+        previous_end = Some(end);
+        let new_gate = (8.0 * sigma_hat).clamp(settings.min_gate, gate);
+        if moved.is_some_and(|m| m < settings.outer_tolerance) && (new_gate - gate).abs() < 1e-9 {
+            converged = true;
+            break;
+        }
+        gate = new_gate;
+    }
+    if !converged {
+        warnings.push(format!(
+            "the outer loop did not converge within {} iterations: the estimates may still move",
+            settings.max_outer
+        ));
+    }
+    // Final statistics at the solution.
+    let ctx = Ctx {
+        survey,
+        set: &set,
+        sigma_p,
+        robust: settings.robust,
+    };
+    residuals(&ctx, &system, &planes, &mut resid);
+    sigma_hat = robust_scale(&resid, &mut scratch);
+    let lin = linearize(&ctx, &system, &unknowns, &planes, sigma_hat);
+    let sol = solve_system(&lin, &unknowns);
+    let k = lin.k;
+    let redundancy = lin.used.saturating_sub(k + 3 * planes.len()).max(1);
+    let sigma0 = (lin.wvv / redundancy as f64).sqrt();
+    let (_, outliers) = robust_cost(&resid, sigma_hat, settings.robust);
+    let sig: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() * sigma0).collect();
+    let correlation = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| {
+                    let d = (sol.inverse[(i, i)] * sol.inverse[(j, j)]).sqrt();
+                    if d > 0.0 {
+                        (sol.inverse[(i, j)] / d).clamp(-1.0, 1.0)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let estimates: Vec<Estimate> = unknowns
+        .iter()
+        .zip(&sig)
+        .map(|(u, s)| Estimate {
+            name: u.name.clone(),
+            members: u.members.iter().map(|(p, c)| (p.name().to_string(), *c)).collect(),
+            applied_to: u.apply_to.name().to_string(),
+            unit: u.unit().to_string(),
+            initial: u.value(&system0.errors),
+            estimate: u.value(&system.errors),
+            sigma: *s,
+            typical: u.typical(),
+            merged_because: u.merged_because.clone(),
+        })
+        .collect();
+    for e in &estimates {
+        if e.sigma > settings.max_sigma_ratio * e.typical {
+            warnings.push(format!(
+                "{} is weakly determined: σ = {:.3e} {} against a typical size of {} {}",
+                e.name, e.sigma, e.unit, e.typical, e.unit
+            ));
+        }
+    }
+    let control_targets = set.patches.iter().filter(|p| p.control.is_some()).count();
+    Ok(Calibration {
+        estimates,
+        correlation,
+        sigma0,
+        sigma_point_apriori: sigma_p,
+        sigma_point: sigma0 * sigma_p,
+        iterations: log,
+        observations: lin.used,
+        patches: set.patches.len() - control_targets,
+        control_targets,
+        outliers,
+        redundancy,
+        condition_number: sol.condition,
+        converged,
+        design_merges,
+        warnings,
+        selection,
+        system,
+        patch_set: set,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robust_weights_are_the_derivative_of_rho_over_e() {
+        // ψ(e) = ρ'(e) and w = ψ(e)/e: check by central differences (h = 1e-6, error ~h²).
+        for r in [Robust::None, Robust::Huber, Robust::Tukey] {
+            for e in [-6.0, -3.0, -1.0, -0.2, 0.3, 1.2, 2.5, 4.0] {
+                let h = 1e-6;
+                let psi = (r.weight_rho(e + h).1 - r.weight_rho(e - h).1) / (2.0 * h);
+                let (w, _) = r.weight_rho(e);
+                assert!((w * e - psi).abs() < 1e-6, "{r:?} {e}: {} vs {psi}", w * e);
+            }
+        }
+    }
+
+    #[test]
+    fn plane_update_keeps_a_unit_normal_and_moves_the_offset() {
+        let p = PlaneState::new(Vector3::new(0.1, 0.2, 1.0), Vector3::zeros());
+        let q = p.updated(0.01, -0.02, 0.5);
+        assert!((q.n.norm() - 1.0).abs() < 1e-15);
+        assert!((q.s - 0.5).abs() < 1e-15);
+        // First order: n' ≈ n + a t1 + b t2.
+        assert!((q.n - (p.n + p.t1 * 0.01 - p.t2 * 0.02)).norm() < 1e-3);
+    }
+}

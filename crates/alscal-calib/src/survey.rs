@@ -1,0 +1,154 @@
+//! The survey being calibrated: trajectory, measurements with their strips, and a local
+//! east/north/up frame in which point clouds, planes and discrepancies are expressed.
+//!
+//! Points are georeferenced with the full multi-sensor equation (MODEL.md section 4,
+//! [`Georeferencer`]) at the current parameter estimates, then carried into the local frame by
+//! the rigid map `x = R_ENU (P_W − O)` (metres, exact: no projection distortion).
+
+use crate::error::CalibError;
+use alscal_model::frames::{Ecef, Vector};
+use alscal_model::geodesy::{ecef_to_geodetic, r_ecef_enu};
+use alscal_model::georef::{Georeferencer, Measurement};
+use alscal_model::system::SystemModel;
+use alscal_model::trajectory::Trajectory;
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+/// A local east/north/up frame: origin `O` (ECEF) and rotation `R` (ECEF → ENU).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LocalFrame {
+    /// Origin, ECEF metres.
+    pub origin: Vector3<f64>,
+    /// ECEF → ENU rotation at the origin.
+    pub r: Matrix3<f64>,
+}
+
+impl LocalFrame {
+    /// The frame at an ECEF point.
+    pub fn at(origin: &Vector<Ecef>) -> Self {
+        let g = ecef_to_geodetic(origin);
+        Self {
+            origin: origin.v,
+            r: r_ecef_enu(g.lat, g.lon).m,
+        }
+    }
+    /// ECEF → local.
+    #[inline]
+    pub fn to_local(&self, p: &Vector<Ecef>) -> Vector3<f64> {
+        self.r * (p.v - self.origin)
+    }
+    /// Local → ECEF.
+    #[inline]
+    pub fn to_ecef(&self, x: &Vector3<f64>) -> Vector<Ecef> {
+        Vector::from_raw(self.r.transpose() * x + self.origin)
+    }
+}
+
+/// Trajectory and measurements of a survey, with the strip of each measurement.
+#[derive(Clone, Debug)]
+pub struct Survey {
+    /// The trajectory (IMU or antenna, as the system says).
+    pub trajectory: Trajectory,
+    /// The measurements.
+    pub measurements: Vec<Measurement>,
+    /// Strip (flight line) of each measurement.
+    pub strips: Vec<u16>,
+    /// The local frame.
+    pub frame: LocalFrame,
+}
+
+const CHUNK: usize = 1 << 15;
+
+impl Survey {
+    /// Checks that every measurement lies inside the trajectory (with `margin` seconds to spare for
+    /// time-offset changes) and is finite, and fixes the local frame at the first point.
+    pub fn new(
+        trajectory: Trajectory,
+        measurements: Vec<Measurement>,
+        strips: Vec<u16>,
+        system: &SystemModel,
+    ) -> Result<Self, CalibError> {
+        if measurements.len() != strips.len() {
+            return Err(CalibError::Setting {
+                name: "strips",
+                message: format!("{} strip ids for {} measurements", strips.len(), measurements.len()),
+            });
+        }
+        if measurements.is_empty() {
+            return Err(CalibError::TooFewObservations {
+                message: "no measurements".into(),
+            });
+        }
+        let geo = Georeferencer::new(system);
+        // Validate in parallel; report the first bad one.
+        let bad = measurements
+            .par_chunks(CHUNK)
+            .enumerate()
+            .filter_map(|(c, chunk)| {
+                let mut hint = 0;
+                for (j, m) in chunk.iter().enumerate() {
+                    if let Err(source) = geo.point_hinted(&trajectory, m, &mut hint) {
+                        return Some((c * CHUNK + j, source));
+                    }
+                }
+                None
+            })
+            .min_by_key(|(i, _)| *i);
+        if let Some((index, source)) = bad {
+            return Err(CalibError::Model { index, source });
+        }
+        let first = geo.point(&trajectory, &measurements[0]).expect("validated");
+        Ok(Self {
+            trajectory,
+            measurements,
+            strips,
+            frame: LocalFrame::at(&first),
+        })
+    }
+
+    /// Number of measurements.
+    pub fn len(&self) -> usize {
+        self.measurements.len()
+    }
+    /// True if there are none (never, after [`Survey::new`]).
+    pub fn is_empty(&self) -> bool {
+        self.measurements.is_empty()
+    }
+
+    /// The distinct strip ids, ascending.
+    pub fn strip_ids(&self) -> Vec<u16> {
+        let mut seen = vec![false; 65536];
+        for s in &self.strips {
+            seen[*s as usize] = true;
+        }
+        (0..65536u32).filter(|s| seen[*s as usize]).map(|s| s as u16).collect()
+    }
+
+    /// Georeferences every measurement with `system` into the local frame, in parallel, into `out`
+    /// (resized; no allocation when it already has the length).
+    pub fn georeference_into(&self, system: &SystemModel, out: &mut Vec<[f64; 3]>) {
+        let geo = Georeferencer::new(system);
+        out.resize(self.measurements.len(), [0.0; 3]);
+        out.par_chunks_mut(CHUNK)
+            .zip(self.measurements.par_chunks(CHUNK))
+            .for_each(|(o, ms)| {
+                let mut hint = 0;
+                for (x, m) in o.iter_mut().zip(ms) {
+                    // Validated in `new`; a time offset moved beyond the trajectory end gives NaN.
+                    *x = match geo.point_hinted(&self.trajectory, m, &mut hint) {
+                        Ok(p) => self.frame.to_local(&p).into(),
+                        Err(_) => [f64::NAN; 3],
+                    };
+                }
+            });
+    }
+
+    /// The local point of measurement `i` for a georeferencer.
+    #[inline]
+    pub fn point(&self, geo: &Georeferencer, i: usize, hint: &mut usize) -> Vector3<f64> {
+        match geo.point_hinted(&self.trajectory, &self.measurements[i], hint) {
+            Ok(p) => self.frame.to_local(&p),
+            Err(_) => Vector3::repeat(f64::NAN),
+        }
+    }
+}
