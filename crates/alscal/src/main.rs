@@ -27,6 +27,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Estimate the systematic errors from the strips' overlaps and control; write the calibrated system.
+    Calibrate(commands::calibrate::CalibrateArgs),
     /// Run the main job on the built-in example and print what it found.
     Demo(commands::demo::DemoArgs),
     /// Georeference laser measurements with a trajectory and a system file (seed eq. 2).
@@ -38,6 +40,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Calibrate(a) => commands::calibrate::run(a),
         Command::Demo(a) => commands::demo::run(a),
         Command::Georef(a) => commands::georef::run(a),
         Command::Sensitivity(a) => commands::sensitivity::run(a),

@@ -1,0 +1,233 @@
+//! `alscal calibrate`: estimate the systematic errors from the strips' overlaps (and control
+//! targets), write the calibrated system file and a report (issue 6; docs/calibration.md).
+
+use alscal_calib::adjust::{calibrate, Calibration, Robust, Settings};
+use alscal_calib::control::read_control;
+use alscal_calib::report::{html, CalibrationDocument};
+use alscal_calib::stats::{discrepancies, Discrepancies};
+use alscal_calib::{ParamChoice, Survey};
+use alscal_formats::atomic::write_atomic;
+use alscal_formats::crs::CrsRequest;
+use alscal_formats::measurements::{MeasurementReader, MeasurementRecord};
+use alscal_formats::system::{read_system, write_system};
+use alscal_formats::trajectory::read_trajectory;
+use alscal_model::prelude::*;
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use std::path::{Path, PathBuf};
+
+/// Estimate the system's systematic errors from the overlaps of its strips (strip adjustment with
+/// plane-based self-calibration) and optional control points or planes.
+///
+/// Writes DIR/calibration.json (estimates, standard deviations, correlation, σ0, iterations,
+/// observation counts, outliers, discrepancies before and after), DIR/system.calibrated.toml and
+/// DIR/report.html.
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    /// Trajectory: SBET or CSV time,lat,lon,height,roll,pitch,heading (s, deg, m).
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: PathBuf,
+    /// Measurements: CSV time,range,scan_angle[,intensity,return_number,strip] (s, m, deg) or .alsm.
+    /// The strip column separates the flight lines; without it a gap of more than 2 s starts a new strip.
+    #[arg(long, value_name = "FILE", required_unless_present = "las")]
+    pub measurements: Option<PathBuf>,
+    /// LAS/LAZ strips instead of measurements (needs reverse georeferencing: not available in this build).
+    #[arg(long, value_name = "FILES", num_args = 1.., conflicts_with = "measurements")]
+    pub las: Vec<PathBuf>,
+    /// System file (TOML): lever arms (m), mounting (deg), [errors] as the starting values.
+    #[arg(long, value_name = "FILE")]
+    pub system: PathBuf,
+    /// Control points and planes: CSV id,x,y,z,sigma (metres; three or more rows with one id are a plane).
+    #[arg(long, value_name = "FILE")]
+    pub control: Option<PathBuf>,
+    /// CRS of the control file: ecef, utm (the survey's zone) or utm:<zone><n|s> (easting, northing,
+    /// ellipsoidal height).
+    #[arg(long, value_name = "CRS", default_value = "utm")]
+    pub control_crs: String,
+    /// Parameters to estimate: auto (the design analysis's recommendation) or a comma-separated list
+    /// of components and groups (boresight,range_bias,scan_angle_offset,lever_arm_scanner.x).
+    /// Parameters the equations make identical are estimated once, as one combined parameter.
+    #[arg(long, value_name = "auto|LIST", default_value = "auto")]
+    pub params: String,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub output: PathBuf,
+    /// Also write all points georeferenced with the calibrated system (.las, .laz or .csv; UTM).
+    #[arg(long, value_name = "FILE")]
+    pub las_out: Option<PathBuf>,
+    /// Robust weights of the adjustment.
+    #[arg(long, value_enum, default_value = "tukey")]
+    pub robust: RobustArg,
+    /// Patch radius, metres (default: from the point density, about 30 points per strip and patch).
+    #[arg(long, value_name = "M")]
+    pub patch_radius: Option<f64>,
+    /// Largest RMS of a strip's points about their plane for a planar patch, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.10)]
+    pub planarity: f64,
+    /// Most strip-to-strip observations (points on patches); beyond it patches are thinned evenly.
+    #[arg(long, value_name = "N", default_value_t = 600_000)]
+    pub max_observations: usize,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Robust weight function.
+#[derive(Copy, Clone, Debug, ValueEnum)]
+pub enum RobustArg {
+    /// Tukey's biweight (c = 4.685σ̂; beyond it weight zero).
+    Tukey,
+    /// Huber (k = 1.345σ̂).
+    Huber,
+    /// Plain least squares.
+    None,
+}
+
+/// Reads the measurements and their strips (from the strip column, or by time gaps of over 2 s).
+pub fn read_measurements(path: &Path) -> Result<(Vec<Measurement>, Vec<u16>)> {
+    let mut reader = MeasurementReader::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let has_strip = reader.columns().strip;
+    let mut ms = Vec::new();
+    let mut strips = Vec::new();
+    let mut chunk: Vec<MeasurementRecord> = Vec::new();
+    loop {
+        chunk.clear();
+        let n = reader.next_chunk(&mut chunk, 1 << 17)?;
+        if n == 0 {
+            break;
+        }
+        for r in &chunk {
+            ms.push(r.measurement());
+            strips.push(r.strip);
+        }
+    }
+    if !has_strip {
+        let mut s = 0u16;
+        for i in 0..ms.len() {
+            if i > 0 && ms[i].time - ms[i - 1].time > 2.0 {
+                s = s.saturating_add(1);
+            }
+            strips[i] = s;
+        }
+    }
+    Ok((ms, strips))
+}
+
+/// Runs a calibration and writes its outputs; returns the result and the discrepancies.
+pub fn calibrate_and_write(
+    survey: &Survey,
+    system: &SystemModel,
+    choice_text: &str,
+    control: &[alscal_calib::ControlTarget],
+    settings: &Settings,
+    output: &Path,
+) -> Result<(Calibration, Discrepancies, Discrepancies)> {
+    let choice = ParamChoice::parse(choice_text)?;
+    let cal = calibrate(survey, system, &choice, control, settings)?;
+    let before = discrepancies(survey, system, &cal.patch_set, control);
+    let after = discrepancies(survey, &cal.system, &cal.patch_set, control);
+    let doc = CalibrationDocument {
+        tool: concat!("alscal calibrate ", env!("CARGO_PKG_VERSION")),
+        params: choice_text.to_string(),
+        calibration: &cal,
+        before: &before,
+        after: &after,
+    };
+    std::fs::create_dir_all(output).with_context(|| format!("creating {}", output.display()))?;
+    let json = serde_json::to_string_pretty(&doc)?;
+    write_atomic(output.join("calibration.json"), json.as_bytes())?;
+    write_system(output.join("system.calibrated.toml"), &cal.system)?;
+    write_atomic(output.join("report.html"), html(&doc).as_bytes())?;
+    Ok((cal, before, after))
+}
+
+/// Runs the command.
+pub fn run(a: CalibrateArgs) -> Result<()> {
+    if !a.las.is_empty() {
+        bail!(
+            "--las: calibrating from LAS strips needs the reverse georeferencing of the real-data work, \
+             which is not in this build; convert the strips to measurements (time,range,scan_angle,strip) and use --measurements"
+        );
+    }
+    let mpath = a.measurements.as_ref().expect("clap: measurements or las");
+    if let Some(r) = a.patch_radius {
+        if !(r.is_finite() && r > 0.0) {
+            bail!("--patch-radius {r}: must be a positive number of metres");
+        }
+    }
+    if !(a.planarity.is_finite() && a.planarity > 0.0) {
+        bail!("--planarity {}: must be a positive number of metres", a.planarity);
+    }
+    let trajectory = read_trajectory(&a.trajectory).with_context(|| format!("reading {}", a.trajectory.display()))?;
+    let system = read_system(&a.system).with_context(|| format!("reading {}", a.system.display()))?;
+    let (ms, strips) = read_measurements(mpath)?;
+    if !a.quiet {
+        eprintln!("calibrate: {} measurements in {} strip(s)", ms.len(), {
+            let mut s = strips.clone();
+            s.sort_unstable();
+            s.dedup();
+            s.len()
+        });
+    }
+    let survey = Survey::new(trajectory.clone(), ms, strips, &system).with_context(|| format!("{}", mpath.display()))?;
+    let control = match &a.control {
+        Some(p) => read_control(p, &a.control_crs, &survey.frame)?,
+        None => Vec::new(),
+    };
+    let mut settings = Settings {
+        robust: match a.robust {
+            RobustArg::Tukey => Robust::Tukey,
+            RobustArg::Huber => Robust::Huber,
+            RobustArg::None => Robust::None,
+        },
+        max_observations: a.max_observations,
+        ..Settings::default()
+    };
+    settings.patches.radius = a.patch_radius;
+    settings.patches.planarity = a.planarity;
+    let (cal, before, after) = calibrate_and_write(&survey, &system, &a.params, &control, &settings, &a.output)?;
+    if let Some(out) = &a.las_out {
+        let reader = MeasurementReader::open(mpath)?;
+        crate::pipeline::georeference(&trajectory, &cal.system, reader, out, CrsRequest::Utm(None), a.quiet)?;
+    }
+    print_summary(&cal, &before, &after, &a.output);
+    Ok(())
+}
+
+/// The human summary.
+pub fn print_summary(cal: &Calibration, before: &Discrepancies, after: &Discrepancies, output: &Path) {
+    println!(
+        "calibration: {} observations on {} patches ({} control targets), {} outliers, σ0 {:.3}, {} iterations{}",
+        cal.observations,
+        cal.patches,
+        cal.control_targets,
+        cal.outliers,
+        cal.sigma0,
+        cal.iterations.len(),
+        if cal.converged { "" } else { " (NOT converged)" }
+    );
+    for e in &cal.estimates {
+        println!(
+            "  {:45} {:>+12.6} ± {:.6} {} (was {:+.6})",
+            e.name, e.estimate, e.sigma, e.unit, e.initial
+        );
+    }
+    for m in &cal.design_merges {
+        println!("  merged: {m}");
+    }
+    for w in &cal.warnings {
+        println!("  warning: {w}");
+    }
+    println!(
+        "strip-to-strip height differences RMS {:.4} m before, {:.4} m after (noise level {:.4} m); \
+         planimetric strip-pair shifts RMS {:.4} m before, {:.4} m after",
+        before.height.rms, after.height.rms, after.noise_rms, before.planimetric_rms, after.planimetric_rms
+    );
+    if after.control_summary.count > 0 {
+        println!(
+            "control residuals RMS {:.4} m before, {:.4} m after",
+            before.control_summary.rms, after.control_summary.rms
+        );
+    }
+    println!("report: {}", output.join("report.html").display());
+}
