@@ -35,6 +35,8 @@ enum Command {
     Georef(commands::georef::GeorefArgs),
     /// Which errors matter (displacement per parameter) and which a calibration can estimate.
     Sensitivity(commands::sensitivity::SensitivityArgs),
+    /// Simulate a survey (flight, scanner, terrain, buildings, every error) with its ground truth.
+    Simulate(commands::simulate::SimulateArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +46,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => commands::demo::run(a),
         Command::Georef(a) => commands::georef::run(a),
         Command::Sensitivity(a) => commands::sensitivity::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

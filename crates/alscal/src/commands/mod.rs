@@ -3,3 +3,4 @@ pub mod calibrate;
 pub mod demo;
 pub mod georef;
 pub mod sensitivity;
+pub mod simulate;
