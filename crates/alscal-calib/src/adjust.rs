@@ -123,15 +123,20 @@ pub struct Settings {
     /// Inner iterations stop when every step is below this fraction of its standard deviation.
     pub step_tolerance: f64,
     /// Outer iterations stop when the estimates moved less than this fraction of their standard
-    /// deviations over one outer iteration.
+    /// deviations over one outer iteration (patches found again select other pulses, so two
+    /// outer solutions differ by a fraction of σ even at convergence).
     pub outer_tolerance: f64,
+    /// Either loop also stops when every change is below this fraction of the parameter's typical
+    /// size (real data with time-correlated navigation errors gives optimistic σ, so the σ test
+    /// alone may never be met; a change of 1 % of the typical size matters to no one).
+    pub typical_tolerance: f64,
 }
 
 impl Default for Settings {
     fn default() -> Self {
         Self {
             robust: Robust::Tukey,
-            max_observations: 600_000,
+            max_observations: 400_000,
             max_outer: 6,
             max_inner: 6,
             patches: PatchSettings::default(),
@@ -140,7 +145,8 @@ impl Default for Settings {
             max_sigma_ratio: 0.3,
             unobservable_sigma_ratio: 3.0,
             step_tolerance: 0.02,
-            outer_tolerance: 0.1,
+            outer_tolerance: 1.0,
+            typical_tolerance: 1e-2,
         }
     }
 }
@@ -1003,7 +1009,8 @@ pub fn calibrate(
             }
             system = trial_system;
             planes = trial_planes;
-            sigma_hat = robust_scale(&resid, &mut scratch);
+            // σ̂ is held within an outer iteration (IRLS with a fixed scale converges; a scale
+            // re-estimated at every step keeps moving the weights), and re-estimated with the patches.
             let (_, outliers) = robust_cost(&resid, sigma_hat, settings.robust);
             let redundancy = lin.used.saturating_sub(k + 3 * planes.len()).max(1);
             let sigma0 = (lin.wvv / redundancy as f64).sqrt();
@@ -1012,6 +1019,11 @@ pub fn calibrate(
                 .iter()
                 .zip(&last_sigma)
                 .map(|(d, s)| (d * step).abs() / s.max(1e-300))
+                .fold(0.0, f64::max);
+            let max_step_typical = dtheta
+                .iter()
+                .zip(&unknowns)
+                .map(|(d, u)| (d * step).abs() / u.typical())
                 .fold(0.0, f64::max);
             log.push(IterationLog {
                 outer,
@@ -1027,7 +1039,7 @@ pub fn calibrate(
             if trace {
                 eprintln!("[calib] outer {outer} inner {inner} step {step} max {max_step_sigma:.3} at {:?}", clock.elapsed());
             }
-            if max_step_sigma < settings.step_tolerance {
+            if max_step_sigma < settings.step_tolerance || max_step_typical < settings.typical_tolerance {
                 break;
             }
         }
@@ -1035,15 +1047,27 @@ pub fn calibrate(
         // again no longer move the solution) and the gate has stopped narrowing.
         let end: Vec<f64> = unknowns.iter().map(|u| u.value(&system.errors)).collect();
         let moved = previous_end.as_ref().map(|p| {
-            p.iter()
-                .zip(&end)
-                .zip(&last_sigma)
-                .map(|((a, b), sg)| (a - b).abs() / sg.max(1e-300))
-                .fold(0.0, f64::max)
+            let by = |f: &dyn Fn(usize) -> f64| {
+                p.iter()
+                    .zip(&end)
+                    .enumerate()
+                    .map(|(i, (a, b))| (a - b).abs() / f(i))
+                    .fold(0.0, f64::max)
+            };
+            (
+                by(&|i| last_sigma[i].max(1e-300)),
+                by(&|i| unknowns[i].typical()),
+            )
         });
         previous_end = Some(end);
+        if trace {
+            eprintln!("[calib] outer {outer}: moved (σ, typical) {moved:?}");
+        }
         let new_gate = (8.0 * sigma_hat).clamp(settings.min_gate, gate);
-        if moved.is_some_and(|m| m < settings.outer_tolerance) && (new_gate - gate).abs() < 1e-9 {
+        let settled = moved.is_some_and(|(m_sigma, m_typical)| {
+            m_sigma < settings.outer_tolerance || m_typical < settings.typical_tolerance
+        });
+        if settled && (new_gate - gate).abs() < 1e-9 {
             converged = true;
             break;
         }

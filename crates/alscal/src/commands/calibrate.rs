@@ -65,7 +65,7 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "M", default_value_t = 0.10)]
     pub planarity: f64,
     /// Most strip-to-strip observations (points on patches); beyond it patches are thinned evenly.
-    #[arg(long, value_name = "N", default_value_t = 600_000)]
+    #[arg(long, value_name = "N", default_value_t = 400_000)]
     pub max_observations: usize,
     /// No progress output.
     #[arg(long, short)]
