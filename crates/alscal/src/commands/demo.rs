@@ -1,24 +1,36 @@
-//! `alscal demo`: the main job on a built-in example.
+//! `alscal demo`: the whole chain on the built-in default scenario (issue 6, item 7).
 //!
-//! Builds a small survey in memory (a 20 s strip at 1000 m over flat ground at the ellipsoid,
-//! 60 m/s, an oscillating mirror of ±30° at 50 Hz, 20 kHz pulses, gentle roll and pitch
-//! motion, recorded at 200 Hz), writes it as files a user can open, georeferences it with the
-//! nominal system and with the seed's typical errors (Table 4), and reports what the errors do.
+//! 1. **simulate** the simulator's default scenario (five strips in both directions and a cross
+//!    strip at a second height over hills with 100 buildings, every error of MODEL.md section 4,
+//!    navigation and scanner noise) into `DIR/simulation/`, with the nominal system file beside the
+//!    truth;
+//! 2. **sensitivity**: which errors matter over this survey and which the design determines
+//!    (`DIR/sensitivity/`);
+//! 3. **calibrate** from the strips' overlaps alone, starting from the nominal system, with the
+//!    parameters the design analysis recommends (`DIR/calibration/`: calibration.json,
+//!    system.calibrated.toml, report.html);
+//! 4. **report**: the estimates against the simulation's truth (combined parameters compared as
+//!    combinations, MODEL.md section 7) and the strip-to-strip discrepancies before, after and with
+//!    the true system (the floor the navigation noise leaves).
 
-use crate::pipeline::georeference;
-use alscal_formats::crs::CrsRequest;
-use alscal_formats::measurements::{Columns, MeasurementReader, MeasurementRecord, MeasurementWriter};
+use crate::commands::calibrate::{calibrate_and_write, read_measurements};
+use alscal_calib::adjust::Settings;
+use alscal_calib::stats::discrepancies;
+use alscal_calib::Survey;
 use alscal_formats::system::write_system;
-use alscal_formats::trajectory::{read_trajectory, write_trajectory_csv};
+use alscal_formats::trajectory::read_trajectory;
 use alscal_model::prelude::*;
+use alscal_sim::output::simulate_to_dir;
+use alscal_sim::{Scenario, Simulation};
 use anyhow::{Context, Result};
-use clap::Args;
+use clap::{Args, Parser};
 use std::path::PathBuf;
+use std::time::Instant;
 
-/// Run the main job on the built-in example.
+/// Run the whole chain on the built-in default scenario: simulate, sensitivity, calibrate, report.
 #[derive(Args, Debug)]
 pub struct DemoArgs {
-    /// Directory for the example's files and results (created if missing).
+    /// Directory for the simulated survey and every result (created if missing).
     #[arg(long, value_name = "DIR", default_value = "alscal-demo")]
     pub output: PathBuf,
     /// No progress bars.
@@ -26,134 +38,122 @@ pub struct DemoArgs {
     pub quiet: bool,
 }
 
-/// The built-in example's trajectory: 200 Hz, 1000 m, heading 30°, 60 m/s, roll ±1°, pitch ±0.5°.
-pub fn example_trajectory() -> Vec<TrajectorySample> {
-    let (lat0, lon0) = (37.0f64.to_radians(), (-119.0f64).to_radians());
-    let heading = 30.0f64.to_radians();
-    let speed = 60.0;
-    let r = 6_371_000.0;
-    (0..=4400)
-        .map(|i| {
-            let t = 400_000.0 + i as f64 / 200.0;
-            let s = speed * (t - 400_000.0);
-            TrajectorySample {
-                time: t,
-                lat: lat0 + s * heading.cos() / r,
-                lon: lon0 + s * heading.sin() / (r * lat0.cos()),
-                height: 1000.0 + 2.0 * (0.3 * (t - 400_000.0)).sin(),
-                roll: 1.0f64.to_radians() * (0.5 * (t - 400_000.0)).sin(),
-                pitch: 0.5f64.to_radians() * (0.23 * (t - 400_000.0)).cos(),
-                heading: heading + 0.5f64.to_radians() * (0.1 * (t - 400_000.0)).sin(),
-            }
-        })
-        .collect()
+#[derive(Parser)]
+struct SensitivityCli {
+    #[command(flatten)]
+    args: crate::commands::sensitivity::SensitivityArgs,
 }
 
-/// Pulses of the example: the range to flat ground (height 0) found by Newton iteration on the nominal model.
-pub fn example_measurements(trajectory: &Trajectory, system: &SystemModel) -> Result<Vec<MeasurementRecord>> {
-    let geo = Georeferencer::new(system);
-    let (t0, _) = trajectory.span();
-    let pulses = 20_000 * 20;
-    let mut out = Vec::with_capacity(pulses);
-    for i in 0..pulses {
-        let time = t0 + 1.0 + i as f64 / 20_000.0;
-        // Sinusoidal mirror: ±30° at 50 Hz.
-        let angle = 30.0f64.to_radians() * (core::f64::consts::TAU * 50.0 * (time - t0)).sin();
-        let pose = trajectory.interpolate(time)?;
-        let mut range = 1000.0 / angle.cos();
-        for _ in 0..4 {
-            let h = |r: f64| ecef_to_geodetic(&geo.point_at_pose(&pose, r, angle)).height;
-            let slope = (h(range + 1.0) - h(range - 1.0)) / 2.0;
-            range -= h(range) / slope;
-        }
-        out.push(MeasurementRecord {
-            time,
-            range,
-            scan_angle_deg: angle.to_degrees(),
-            intensity: 100 + (i % 50) as u16,
-            return_number: 1,
-            strip: 1,
-        });
-    }
-    Ok(out)
-}
-
-/// Runs the command.
+/// Runs the demo.
 pub fn run(a: DemoArgs) -> Result<()> {
-    std::fs::create_dir_all(&a.output).with_context(|| format!("{}: cannot create directory", a.output.display()))?;
-    let dir = &a.output;
-    let nominal = SystemModel {
-        lever_arm_scanner: Vector::new(0.12, -0.05, 0.25),
-        ..Default::default()
-    };
-    let trajectory = Trajectory::new(example_trajectory())?;
-    write_trajectory_csv(dir.join("trajectory.csv"), trajectory.samples())?;
-    write_system(dir.join("system.toml"), &nominal)?;
-    let with_errors = nominal.with_errors(ErrorParams::typical());
-    write_system(dir.join("system-typical-errors.toml"), &with_errors)?;
-    let records = example_measurements(&trajectory, &nominal)?;
-    let mut w = MeasurementWriter::create(dir.join("measurements.alsm"), Columns::ALL)?;
-    w.write(&records)?;
-    w.finish()?;
+    let started = Instant::now();
+    let sim_dir = a.output.join("simulation");
+    std::fs::create_dir_all(&sim_dir).with_context(|| format!("creating {}", sim_dir.display()))?;
 
-    let trajectory = read_trajectory(dir.join("trajectory.csv"))?;
-    let open = || MeasurementReader::open(dir.join("measurements.alsm"));
-    let s1 = georeference(
-        &trajectory,
-        &nominal,
-        open()?,
-        &dir.join("points.las"),
-        CrsRequest::Utm(None),
-        a.quiet,
-    )?;
-    let s2 = georeference(
-        &trajectory,
-        &with_errors,
-        open()?,
-        &dir.join("points-typical-errors.las"),
-        CrsRequest::Utm(None),
-        a.quiet,
-    )?;
+    // 1. Simulate.
+    let scenario = Scenario::default();
+    let sim = Simulation::prepare(&scenario).context("preparing the default scenario")?;
+    let pb = crate::progress::bar(Some(sim.pulse_slots()), "simulate", a.quiet);
+    let summary = simulate_to_dir(&sim, &sim_dir, &mut |done| pb.set_position(done))?;
+    pb.finish_and_clear();
+    let nominal_path = sim_dir.join("nominal.toml");
+    write_system(&nominal_path, &sim.nominal_system)?;
+    println!(
+        "1. simulated the default scenario: {} strips, {} returns ({} on roofs), {:.1} s  -> {}",
+        summary.strip_count,
+        summary.hits,
+        summary.roof_hits,
+        started.elapsed().as_secs_f64(),
+        sim_dir.display()
+    );
 
-    // What the seed's typical errors do to the points, in east/north/up at each point.
-    let g0 = Georeferencer::new(&nominal);
-    let g1 = Georeferencer::new(&with_errors);
-    let (mut h2, mut v2, mut hmax, mut vmax) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    let mut n = 0usize;
-    for r in &records {
-        let m = r.measurement();
-        let (Ok(p0), Ok(p1)) = (g0.point(&trajectory, &m), g1.point(&trajectory, &m)) else {
-            continue;
-        };
-        let d = ecef_displacement_to_enu(&(p1 - p0), &ecef_to_geodetic(&p0));
-        let h = d.v.x.hypot(d.v.y);
-        h2 += h * h;
-        v2 += d.v.z * d.v.z;
-        hmax = hmax.max(h);
-        vmax = vmax.max(d.v.z.abs());
-        n += 1;
+    // 2. Sensitivity over the simulated survey.
+    let t = Instant::now();
+    let sens_dir = a.output.join("sensitivity");
+    let mut argv: Vec<String> = vec!["sensitivity".into()];
+    for (k, v) in [
+        ("--trajectory", sim_dir.join("trajectory.sbet")),
+        ("--measurements", sim_dir.join("measurements.alsm")),
+        ("--system", nominal_path.clone()),
+        ("--output", sens_dir.clone()),
+    ] {
+        argv.push(k.into());
+        argv.push(v.display().to_string());
+    }
+    argv.push("--quiet".into());
+    let cli = SensitivityCli::try_parse_from(&argv).context("sensitivity arguments")?;
+    crate::commands::sensitivity::run(cli.args)?;
+    println!(
+        "2. sensitivity of every error over the survey, {:.1} s  -> {}",
+        t.elapsed().as_secs_f64(),
+        sens_dir.join("report.html").display()
+    );
+
+    // 3. Calibrate from the files, as a user would.
+    let t = Instant::now();
+    let cal_dir = a.output.join("calibration");
+    let trajectory = read_trajectory(sim_dir.join("trajectory.sbet"))?;
+    let (ms, strips) = read_measurements(&sim_dir.join("measurements.alsm"))?;
+    let survey = Survey::new(trajectory, ms, strips, &sim.nominal_system)?;
+    let (cal, before, after) =
+        calibrate_and_write(&survey, &sim.nominal_system, "auto", &[], &Settings::default(), &cal_dir)?;
+    let ideal = discrepancies(&survey, &sim.truth_system, &cal.patch_set, &[]);
+    println!(
+        "3. calibrated from the strip overlaps ({} observations on {} patches, {} outliers, σ0 {:.2}), {:.1} s  -> {}",
+        cal.observations,
+        cal.patches,
+        cal.outliers,
+        cal.sigma0,
+        t.elapsed().as_secs_f64(),
+        cal_dir.join("report.html").display()
+    );
+
+    // 4. What was found, against the truth.
+    println!("4. estimates against the simulation's truth (truth.toml):");
+    println!(
+        "   {:46} {:>12} {:>12} {:>10} {:>8}",
+        "parameter", "estimate", "truth", "σ", "dev/σ"
+    );
+    for e in &cal.estimates {
+        let truth: f64 = e
+            .members
+            .iter()
+            .map(|(n, c)| c * Param::from_name(n).map_or(0.0, |p| sim.truth_system.errors[p]))
+            .sum();
+        println!(
+            "   {:46} {:>+12.6} {:>+12.6} {:>10.6} {:>+8.2}  {}",
+            e.name,
+            e.estimate,
+            truth,
+            e.sigma,
+            (e.estimate - truth) / e.sigma,
+            e.unit
+        );
+    }
+    for m in &cal.design_merges {
+        println!("   merged: {m}");
+    }
+    if let Some(sel) = &cal.selection {
+        for x in &sel.excluded {
+            println!("   not estimated: {}: {}", x.name, x.reason);
+        }
+    }
+    for w in &cal.warnings {
+        println!("   warning: {w}");
     }
     println!(
-        "alscal demo: a 20 s strip at 1000 m, ±30° scan, {} pulses",
-        records.len()
+        "   strip-to-strip height differences RMS: {:.4} m before, {:.4} m after, {:.4} m with the true system \
+         (within-strip noise {:.4} m; the rest is navigation noise)",
+        before.height.rms, after.height.rms, ideal.height.rms, after.noise_rms
     );
     println!(
-        "  files in {}: trajectory.csv, measurements.alsm, system.toml, system-typical-errors.toml",
-        dir.display()
+        "   strip-pair planimetric shifts RMS: {:.4} m before, {:.4} m after, {:.4} m with the true system",
+        before.planimetric_rms, after.planimetric_rms, ideal.planimetric_rms
     );
     println!(
-        "  georeferenced {} points -> {} (EPSG:{})",
-        s1.points,
-        s1.output.display(),
-        s1.epsg
-    );
-    println!("  with the seed's typical errors -> {}", s2.output.display());
-    println!(
-        "  displacement by all typical errors together: horizontal RMS {:.3} m (max {:.3} m), vertical RMS {:.3} m (max {:.3} m) over {n} points",
-        (h2 / n as f64).sqrt(),
-        hmax,
-        (v2 / n as f64).sqrt(),
-        vmax
+        "done in {:.1} s; calibrated system: {}",
+        started.elapsed().as_secs_f64(),
+        cal_dir.join("system.calibrated.toml").display()
     );
     Ok(())
 }
