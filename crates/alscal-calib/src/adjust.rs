@@ -49,6 +49,7 @@ use alscal_sensitivity::correlation::{analyse_design, CorrelationReport, DesignN
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::collections::HashMap;
 
 /// Most system unknowns in one adjustment.
 pub const MAX_UNKNOWNS: usize = 32;
@@ -120,6 +121,9 @@ pub struct Settings {
     /// A requested parameter whose standard deviation exceeds this times its typical size makes the
     /// design unobservable.
     pub unobservable_sigma_ratio: f64,
+    /// Length of the time blocks (per strip) within which observations may be correlated, for
+    /// the cluster-robust standard deviations, seconds.
+    pub cluster_seconds: f64,
     /// Inner iterations stop when every step is below this fraction of its standard deviation.
     pub step_tolerance: f64,
     /// Outer iterations stop when the estimates moved less than this fraction of their standard
@@ -144,6 +148,7 @@ impl Default for Settings {
             min_gate: 0.3,
             max_sigma_ratio: 0.3,
             unobservable_sigma_ratio: 3.0,
+            cluster_seconds: 2.0,
             step_tolerance: 0.02,
             outer_tolerance: 1.0,
             typical_tolerance: 1e-2,
@@ -237,8 +242,13 @@ pub struct Estimate {
     pub initial: f64,
     /// Estimated value.
     pub estimate: f64,
-    /// Its standard deviation.
+    /// Its standard deviation: the larger of `sigma_formal` and `sigma_cluster`.
     pub sigma: f64,
+    /// Formal standard deviation, σ0 √(S⁻¹)ᵢᵢ (independent observations).
+    pub sigma_formal: f64,
+    /// Cluster-robust standard deviation (observations of one strip within
+    /// `Settings::cluster_seconds` may be correlated, e.g. by navigation errors).
+    pub sigma_cluster: f64,
     /// Typical size.
     pub typical: f64,
     /// Why members were merged.
@@ -321,6 +331,8 @@ struct Linearized {
     wvv: f64,
     /// Observations with non-zero weight.
     used: usize,
+    /// Score sums per cluster, when asked for.
+    clusters: Vec<Vec<f64>>,
 }
 
 fn block_len(k: usize) -> usize {
@@ -334,6 +346,10 @@ struct Acc {
     diag: Vec<f64>,
     wvv: f64,
     used: usize,
+    /// Per observation of the current plane (when clustering): a (k), b (3), w·v, cluster key.
+    scratch: Vec<f64>,
+    /// Score sums `Σ w ã v` per cluster (strip, time block).
+    clusters: HashMap<i64, Vec<f64>>,
 }
 
 impl Acc {
@@ -344,9 +360,19 @@ impl Acc {
             diag: vec![0.0; k],
             wvv: 0.0,
             used: 0,
+            scratch: Vec::new(),
+            clusters: HashMap::new(),
         }
     }
     fn merge(mut self, o: Acc) -> Acc {
+        for (key, v) in o.clusters {
+            match self.clusters.get_mut(&key) {
+                Some(mine) => mine.iter_mut().zip(&v).for_each(|(a, b)| *a += b),
+                None => {
+                    self.clusters.insert(key, v);
+                }
+            }
+        }
         for (a, b) in self.s.iter_mut().zip(&o.s) {
             *a += b;
         }
@@ -363,6 +389,19 @@ impl Acc {
 }
 
 fn linearize(ctx: &Ctx, system: &SystemModel, unknowns: &[Unknown], planes: &[PlaneState], sigma_hat: f64) -> Linearized {
+    linearize_clustered(ctx, system, unknowns, planes, sigma_hat, None)
+}
+
+/// As [`linearize`]; with `cluster_seconds`, also the score sums per cluster of observations
+/// (same strip, same time block) for the cluster-robust covariance.
+fn linearize_clustered(
+    ctx: &Ctx,
+    system: &SystemModel,
+    unknowns: &[Unknown],
+    planes: &[PlaneState],
+    sigma_hat: f64,
+    cluster_seconds: Option<f64>,
+) -> Linearized {
     let k = unknowns.len();
     assert!(k <= MAX_UNKNOWNS);
     let cols = columns(unknowns);
@@ -389,6 +428,7 @@ fn linearize(ctx: &Ctx, system: &SystemModel, unknowns: &[Unknown], planes: &[Pl
                 npt.iter_mut().for_each(|x| *x = 0.0);
                 let mut a = [0.0f64; MAX_UNKNOWNS];
                 let mut hint = 0usize;
+                acc.scratch.clear();
                 for &oi in &ctx.set.obs[patch.start as usize..patch.end as usize] {
                     let m = &survey.measurements[oi as usize];
                     let t = m.time + dt;
@@ -424,6 +464,14 @@ fn linearize(ctx: &Ctx, system: &SystemModel, unknowns: &[Unknown], planes: &[Pl
                     }
                     npp += b * b.transpose() * w;
                     bp -= b * (w * v);
+                    if let Some(tc) = cluster_seconds {
+                        acc.scratch.extend_from_slice(&a[..k]);
+                        acc.scratch.extend_from_slice(b.as_slice());
+                        acc.scratch.push(w * v);
+                        let block = (m.time / tc).floor() as i64;
+                        let key = (i64::from(survey.strips[oi as usize]) << 44) ^ block;
+                        acc.scratch.push(f64::from_bits(key as u64));
+                    }
                     acc.wvv += w * v * v;
                     acc.used += 1;
                 }
@@ -467,6 +515,21 @@ fn linearize(ctx: &Ctx, system: &SystemModel, unknowns: &[Unknown], planes: &[Pl
                     }
                     acc.g[i] -= (0..3).map(|r| npt[r * k + i] * ib[r]).sum::<f64>();
                 }
+                if cluster_seconds.is_some() {
+                    // Reduced rows ã = a − (N_pp⁻¹ N_pθ)ᵀ b, scores w ã v, summed per cluster.
+                    let stride = k + 5;
+                    let scratch = std::mem::take(&mut acc.scratch);
+                    for o in scratch.chunks_exact(stride) {
+                        let key = o[k + 4].to_bits() as i64;
+                        let wv = o[k + 3];
+                        let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; k]);
+                        for j in 0..k {
+                            let red = o[j] - (0..3).map(|r| o[k + r] * m[r * k + j]).sum::<f64>();
+                            entry[j] += red * wv;
+                        }
+                    }
+                    acc.scratch = scratch;
+                }
                 rest[..3].copy_from_slice(bp.as_slice());
                 blk[..9].copy_from_slice(inv.as_slice());
                 acc
@@ -475,6 +538,7 @@ fn linearize(ctx: &Ctx, system: &SystemModel, unknowns: &[Unknown], planes: &[Pl
         .reduce(|| Acc::new(k), Acc::merge);
     Linearized {
         k,
+        clusters: acc.clusters.into_values().collect(),
         s: acc.s,
         g: acc.g,
         diag: acc.diag,
@@ -859,6 +923,67 @@ fn auto_select(
     (unknowns, report, merges)
 }
 
+/// The covariance of the estimates at a state: formal and cluster-robust.
+struct Covariance {
+    lin: Linearized,
+    sol: Solution,
+    sigma0: f64,
+    sig_formal: Vec<f64>,
+    sig_cluster: Vec<f64>,
+    sig: Vec<f64>,
+}
+
+fn covariance(
+    ctx: &Ctx,
+    system: &SystemModel,
+    unknowns: &[Unknown],
+    planes: &[PlaneState],
+    sigma_hat: f64,
+    settings: &Settings,
+) -> Covariance {
+    let lin = linearize_clustered(ctx, system, unknowns, planes, sigma_hat, Some(settings.cluster_seconds));
+    let sol = solve_system(&lin, unknowns);
+    let k = lin.k;
+    // Cluster-robust (sandwich) covariance S⁻¹ (Σ_c g_c g_cᵀ) S⁻¹ · C/(C − 1): navigation errors
+    // correlated along the flight make the formal σ optimistic; this one does not assume
+    // independent observations within a strip's time block.
+    let nc = lin.clusters.len();
+    let mut meat = DMatrix::<f64>::zeros(k, k);
+    for g in &lin.clusters {
+        for i in 0..k {
+            for j in 0..k {
+                meat[(i, j)] += g[i] * g[j];
+            }
+        }
+    }
+    let sandwich = if nc > 1 {
+        &sol.inverse * meat * &sol.inverse * (nc as f64 / (nc as f64 - 1.0))
+    } else {
+        DMatrix::from_element(k, k, f64::NAN)
+    };
+    let redundancy = lin.used.saturating_sub(k + 3 * planes.len()).max(1);
+    let sigma0 = (lin.wvv / redundancy as f64).sqrt();
+    let sig_formal: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() * sigma0).collect();
+    let sig_cluster: Vec<f64> = (0..k).map(|i| sandwich[(i, i)].max(0.0).sqrt()).collect();
+    let sig: Vec<f64> = (0..k)
+        .map(|i| {
+            if sig_cluster[i].is_finite() {
+                sig_formal[i].max(sig_cluster[i])
+            } else {
+                sig_formal[i]
+            }
+        })
+        .collect();
+    Covariance {
+        lin,
+        sol,
+        sigma0,
+        sig_formal,
+        sig_cluster,
+        sig,
+    }
+}
+
 /// Calibrates: estimates the chosen parameters from the strips' overlaps (and control targets).
 pub fn calibrate(
     survey: &Survey,
@@ -1043,6 +1168,8 @@ pub fn calibrate(
                 break;
             }
         }
+        // σ for the outer test: formal or cluster-robust, whichever is larger.
+        last_sigma = covariance(&ctx, &system, &unknowns, &planes, sigma_hat, settings).sig;
         // Converged when the estimates at the end of two outer iterations agree (the patches found
         // again no longer move the solution) and the gate has stopped narrowing.
         let end: Vec<f64> = unknowns.iter().map(|u| u.value(&system.errors)).collect();
@@ -1088,13 +1215,17 @@ pub fn calibrate(
     };
     residuals(&ctx, &system, &planes, &mut resid);
     sigma_hat = robust_scale(&resid, &mut scratch);
-    let lin = linearize(&ctx, &system, &unknowns, &planes, sigma_hat);
-    let sol = solve_system(&lin, &unknowns);
+    let Covariance {
+        lin,
+        sol,
+        sigma0,
+        sig_formal,
+        sig_cluster,
+        sig,
+    } = covariance(&ctx, &system, &unknowns, &planes, sigma_hat, settings);
     let k = lin.k;
     let redundancy = lin.used.saturating_sub(k + 3 * planes.len()).max(1);
-    let sigma0 = (lin.wvv / redundancy as f64).sqrt();
     let (_, outliers) = robust_cost(&resid, sigma_hat, settings.robust);
-    let sig: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() * sigma0).collect();
     let correlation = (0..k)
         .map(|i| {
             (0..k)
@@ -1112,7 +1243,8 @@ pub fn calibrate(
     let estimates: Vec<Estimate> = unknowns
         .iter()
         .zip(&sig)
-        .map(|(u, s)| Estimate {
+        .enumerate()
+        .map(|(i, (u, s))| Estimate {
             name: u.name.clone(),
             members: u.members.iter().map(|(p, c)| (p.name().to_string(), *c)).collect(),
             applied_to: u.apply_to.name().to_string(),
@@ -1120,6 +1252,8 @@ pub fn calibrate(
             initial: u.value(&system0.errors),
             estimate: u.value(&system.errors),
             sigma: *s,
+            sigma_formal: sig_formal[i],
+            sigma_cluster: sig_cluster[i],
             typical: u.typical(),
             merged_because: u.merged_because.clone(),
         })
