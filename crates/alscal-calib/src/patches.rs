@@ -359,7 +359,9 @@ mod tests {
         let f = fit_plane(pts.iter().copied()).unwrap();
         let n = Vector3::new(-0.2, 0.1, 1.0).normalize();
         assert!((f.normal - n).norm() < 1e-12);
-        assert!(f.rms() < 1e-12);
+        // The smallest eigenvalue carries rounding of ~1e-15 × the largest (≈ 8 m²), so the RMS is
+        // zero only to √(1e-14) ≈ 1e-7 m.
+        assert!(f.rms() < 1e-6, "{}", f.rms());
         assert!((f.centre - Vector3::new(4.5, 4.5, 0.2 * 4.5 - 0.1 * 4.5 + 3.0)).norm() < 1e-12);
     }
 }
