@@ -243,3 +243,72 @@ fn flat_ground_flown_in_one_direction_is_reported_unobservable() {
         Ok(c) => panic!("solved an unobservable design: {:?}", c.estimates),
     }
 }
+
+#[test]
+fn control_points_determine_the_vertical_gnss_bias_that_strips_cannot() {
+    use alscal_calib::control::read_control;
+    let mut truth = injected();
+    truth.errors[Param::LeverArmScannerZ] = 0.0;
+    truth.errors[Param::GnssBiasD] = 0.10;
+    let s = SyntheticSurvey {
+        strips: SyntheticSurvey::standard_flight(500.0, 500.0, 6_000.0),
+        scene: Scene {
+            ground: Ground::Plane { ge: 0.0, gn: 0.0 },
+            buildings: building_grid(800.0, 60.0, 9),
+        },
+        truth: truth.clone(),
+        range_noise: 0.02,
+        angle_noise: 0.001,
+        attitude_oscillation: (1.0, 0.5),
+        seed: 11,
+    };
+    let d = s.generate();
+    let start = SystemModel::default();
+    // Control points on the open ground between the buildings (z = 0 in the scene frame), in ECEF.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("control.csv");
+    let mut text = String::from("id,x,y,z,sigma\n");
+    let mut n = 0;
+    for i in -4..=4 {
+        for j in -4..=4 {
+            let (e, nn) = (i as f64 * 60.0 + 30.0, j as f64 * 60.0 + 30.0);
+            if s.scene.buildings.iter().any(|b| (b.east - e).hypot(b.north - nn) < 25.0) {
+                continue;
+            }
+            let p = d.frame.to_ecef(&nalgebra::Vector3::new(e, nn, 0.0));
+            text.push_str(&format!("cp{n},{:.4},{:.4},{:.4},0.02\n", p.v.x, p.v.y, p.v.z));
+            n += 1;
+        }
+    }
+    std::fs::write(&path, text).unwrap();
+    let survey = Survey::new(d.trajectory, d.measurements, d.strips, &start).unwrap();
+    let control = read_control(&path, "ecef", &survey.frame).unwrap();
+    assert!(control.len() > 20);
+    // Without control the vertical bias is absorbed by the planes: reported, not solved.
+    let err = calibrate(&survey, &start, &ParamChoice::parse("boresight,gnss_bias_ned.d").unwrap(), &[], &Settings::default())
+        .unwrap_err();
+    assert!(matches!(err, CalibError::Unobservable { .. }), "{err}");
+    assert!(err.to_string().contains("gnss_bias_ned.d"), "{err}");
+    let cal = calibrate(
+        &survey,
+        &start,
+        &ParamChoice::parse("boresight,range_bias,lever_arm_scanner.x,lever_arm_scanner.y,gnss_bias_ned.d").unwrap(),
+        &control,
+        &Settings::default(),
+    )
+    .unwrap();
+    assert!(cal.control_targets > 20);
+    check_within_3_sigma(&cal, &truth);
+    let e = estimate_with(&cal, Param::GnssBiasD);
+    assert!((e.estimate - 0.10).abs() < 0.01, "{}", e.estimate);
+    let before = discrepancies(&survey, &start, &cal.patch_set, &control);
+    let after = discrepancies(&survey, &cal.system, &cal.patch_set, &control);
+    println!(
+        "control residual RMS {:.4} -> {:.4} ({} residuals)",
+        before.control_summary.rms, after.control_summary.rms, after.control_summary.count
+    );
+    // Before: the boresight tilt and the 10 cm bias (decimetres); after: the noise of a local plane
+    // fit over some 40 points of 2 cm noise (a few mm), well below 2 cm.
+    assert!(before.control_summary.rms > 0.08);
+    assert!(after.control_summary.rms < 0.02);
+}
