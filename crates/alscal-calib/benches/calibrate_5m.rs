@@ -51,13 +51,24 @@ fn main() {
     };
     let t = Instant::now();
     let d = s.generate();
-    println!("generated {} returns in {:.1} s (not timed)", d.measurements.len(), t.elapsed().as_secs_f64());
+    println!(
+        "generated {} returns in {:.1} s (not timed)",
+        d.measurements.len(),
+        t.elapsed().as_secs_f64()
+    );
     let dir = tempfile::tempdir().expect("temp dir");
     let traj_path = dir.path().join("trajectory.csv");
     let meas_path = dir.path().join("measurements.alsm");
     let sys_path = dir.path().join("system.toml");
     write_trajectory_csv(&traj_path, d.trajectory.samples()).unwrap();
-    let mut w = MeasurementWriter::create(&meas_path, Columns { strip: true, ..Columns::default() }).unwrap();
+    let mut w = MeasurementWriter::create(
+        &meas_path,
+        Columns {
+            strip: true,
+            ..Columns::default()
+        },
+    )
+    .unwrap();
     let recs: Vec<MeasurementRecord> = d
         .measurements
         .iter()
@@ -91,7 +102,14 @@ fn main() {
     let survey = Survey::new(trajectory, ms, strips, &system).unwrap();
     let t_read = t0.elapsed().as_secs_f64();
     let params = "boresight,range_bias,lever_arm_scanner.x,lever_arm_scanner.y,range_scale_ppm,ins_attitude.n,ins_attitude.e,scan_angle_scale_ppm";
-    let cal = calibrate(&survey, &system, &ParamChoice::parse(params).unwrap(), &[], &Settings::default()).unwrap();
+    let cal = calibrate(
+        &survey,
+        &system,
+        &ParamChoice::parse(params).unwrap(),
+        &[],
+        &Settings::default(),
+    )
+    .unwrap();
     let t_cal = t0.elapsed().as_secs_f64() - t_read;
     let before = discrepancies(&survey, &system, &cal.patch_set, &[]);
     let after = discrepancies(&survey, &cal.system, &cal.patch_set, &[]);
@@ -102,7 +120,11 @@ fn main() {
         before: &before,
         after: &after,
     };
-    std::fs::write(dir.path().join("calibration.json"), serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    std::fs::write(
+        dir.path().join("calibration.json"),
+        serde_json::to_string_pretty(&doc).unwrap(),
+    )
+    .unwrap();
     std::fs::write(dir.path().join("report.html"), alscal_calib::report::html(&doc)).unwrap();
     write_system(dir.path().join("system.calibrated.toml"), &cal.system).unwrap();
     let total = t0.elapsed().as_secs_f64();

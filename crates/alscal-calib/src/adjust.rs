@@ -388,7 +388,13 @@ impl Acc {
     }
 }
 
-fn linearize(ctx: &Ctx, system: &SystemModel, unknowns: &[Unknown], planes: &[PlaneState], sigma_hat: f64) -> Linearized {
+fn linearize(
+    ctx: &Ctx,
+    system: &SystemModel,
+    unknowns: &[Unknown],
+    planes: &[PlaneState],
+    sigma_hat: f64,
+) -> Linearized {
     linearize_clustered(ctx, system, unknowns, planes, sigma_hat, None)
 }
 
@@ -432,8 +438,10 @@ fn linearize_clustered(
                 for &oi in &ctx.set.obs[patch.start as usize..patch.end as usize] {
                     let m = &survey.measurements[oi as usize];
                     let t = m.time + dt;
-                    let (Ok(pose), Ok(rate)) = (survey.trajectory.interpolate_hinted(t, &mut hint), survey.trajectory.rate(t))
-                    else {
+                    let (Ok(pose), Ok(rate)) = (
+                        survey.trajectory.interpolate_hinted(t, &mut hint),
+                        survey.trajectory.rate(t),
+                    ) else {
                         continue;
                     };
                     let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle);
@@ -649,12 +657,17 @@ fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
             inv_c += v * v.transpose() / ev;
         } else if v.iter().zip(&scale).any(|(w, s)| w.abs() > 0.05 && *s > 0.0) {
             // In typical units, for the report.
-            let mut w: Vec<f64> = (0..k).map(|i| v[i] * if scale[i] > 0.0 { 1.0 / (scale[i] * typ[i]) } else { 0.0 }).collect();
+            let mut w: Vec<f64> = (0..k)
+                .map(|i| v[i] * if scale[i] > 0.0 { 1.0 / (scale[i] * typ[i]) } else { 0.0 })
+                .collect();
             let norm = w.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-300);
             w.iter_mut().for_each(|x| *x /= norm);
             null.push(NullDirection {
                 singular_value: ev / max * k as f64,
-                parameters: (0..k).filter(|&i| w[i].abs() > 0.05).map(|i| (unknowns[i].name.clone(), w[i])).collect(),
+                parameters: (0..k)
+                    .filter(|&i| w[i].abs() > 0.05)
+                    .map(|i| (unknowns[i].name.clone(), w[i]))
+                    .collect(),
             });
         }
     }
@@ -688,11 +701,21 @@ fn check_design(
             continue;
         }
         let (saa, sbb, sab) = (lin.s[ia * k + ia], lin.s[ib * k + ib], lin.s[ia * k + ib]);
-        let sigs: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() / unknowns[i].typical()).collect();
+        let sigs: Vec<f64> = (0..k)
+            .map(|i| sol.inverse[(i, i)].max(0.0).sqrt() / unknowns[i].typical())
+            .collect();
         let sig = |i: usize| sigs[i];
-        let cos = if saa > 0.0 && sbb > 0.0 { sab / (saa * sbb).sqrt() } else { 1.0 };
+        let cos = if saa > 0.0 && sbb > 0.0 {
+            sab / (saa * sbb).sqrt()
+        } else {
+            1.0
+        };
         let (iaa, ibb, iab) = (sol.inverse[(ia, ia)], sol.inverse[(ib, ib)], sol.inverse[(ia, ib)]);
-        let r_est = if iaa > 0.0 && ibb > 0.0 { iab / (iaa * ibb).sqrt() } else { 1.0 };
+        let r_est = if iaa > 0.0 && ibb > 0.0 {
+            iab / (iaa * ibb).sqrt()
+        } else {
+            1.0
+        };
         let weak = r_est.abs() > LEVEL_FLIGHT_CORRELATION
             || sol.absorbed.contains(&ia)
             || sol.absorbed.contains(&ib)
@@ -776,7 +799,13 @@ fn initial_planes(set: &PatchSet, controls: &[ControlTarget]) -> Vec<PlaneState>
 /// Adds the control targets to a patch set: each becomes a plane through the target (prior on
 /// its offset, σ of the target; for a control plane also on its normal), observed by every
 /// strip's points around it.
-fn add_controls(set: &mut PatchSet, points: &[[f64; 3]], trees: &StripTrees, controls: &[ControlTarget], settings: &PatchSettings) {
+fn add_controls(
+    set: &mut PatchSet,
+    points: &[[f64; 3]],
+    trees: &StripTrees,
+    controls: &[ControlTarget],
+    settings: &PatchSettings,
+) {
     let mut buf = Vec::new();
     let radius = set.radius.max(2.0) * 1.5;
     for (ci, c) in controls.iter().enumerate() {
@@ -798,7 +827,8 @@ fn add_controls(set: &mut PatchSet, points: &[[f64; 3]], trees: &StripTrees, con
                 continue;
             }
             if normal.is_none() {
-                normal = crate::patches::fit_plane(sel.iter().map(|&i| Vector3::from(points[i as usize]))).map(|f| f.normal);
+                normal =
+                    crate::patches::fit_plane(sel.iter().map(|&i| Vector3::from(points[i as usize]))).map(|f| f.normal);
             }
             nstrips += 1;
             let m = (settings.points_per_strip * 2).min(sel.len());
@@ -909,14 +939,22 @@ fn auto_select(
     // Level-flight identities the design cannot separate: report the kept one as the combination.
     for ex in &report.excluded {
         let Some(partner) = &ex.partner else { continue };
-        let Some(g_ex) = groups.iter().find(|g| g.name == ex.name) else { continue };
-        let Some(ip) = unknowns.iter().position(|u| u.name == *partner) else { continue };
+        let Some(g_ex) = groups.iter().find(|g| g.name == ex.name) else {
+            continue;
+        };
+        let Some(ip) = unknowns.iter().position(|u| u.name == *partner) else {
+            continue;
+        };
         for (pa, pb, why) in LEVEL_FLIGHT_PAIRS {
-            let pair = (unknowns[ip].contains(pa) && g_ex.contains(pb)) || (unknowns[ip].contains(pb) && g_ex.contains(pa));
+            let pair =
+                (unknowns[ip].contains(pa) && g_ex.contains(pb)) || (unknowns[ip].contains(pb) && g_ex.contains(pa));
             if pair {
                 let before = unknowns[ip].name.clone();
                 unknowns[ip].absorb(g_ex, 1.0, why);
-                merges.push(format!("{before} and {} merged into {}: {why}", g_ex.name, unknowns[ip].name));
+                merges.push(format!(
+                    "{before} and {} merged into {}: {why}",
+                    g_ex.name, unknowns[ip].name
+                ));
             }
         }
     }
@@ -1009,7 +1047,11 @@ pub fn calibrate(
             ),
         });
     }
-    let sigma_p = if set.noise.is_finite() && set.noise > 0.0 { set.noise } else { 0.05 };
+    let sigma_p = if set.noise.is_finite() && set.noise > 0.0 {
+        set.noise
+    } else {
+        0.05
+    };
     let mut planes = initial_planes(&set, controls);
     let mut resid = Vec::new();
     let mut scratch = Vec::new();
@@ -1079,7 +1121,11 @@ pub fn calibrate(
             set = patches_at(survey, &system, controls, settings, gate, Some(radius), &mut points);
             planes = initial_planes(&set, controls);
             if trace {
-                eprintln!("[calib] outer {outer}: patches {} at {:?}", set.patches.len(), clock.elapsed());
+                eprintln!(
+                    "[calib] outer {outer}: patches {} at {:?}",
+                    set.patches.len(),
+                    clock.elapsed()
+                );
             }
         }
         let ctx = Ctx {
@@ -1094,7 +1140,9 @@ pub fn calibrate(
             let lin = linearize(&ctx, &system, &unknowns, &planes, sigma_hat);
             let sol = solve_system(&lin, &unknowns);
             let k = lin.k;
-            let dtheta: Vec<f64> = (0..k).map(|i| (0..k).map(|j| sol.inverse[(i, j)] * lin.g[j]).sum()).collect();
+            let dtheta: Vec<f64> = (0..k)
+                .map(|i| (0..k).map(|j| sol.inverse[(i, j)] * lin.g[j]).sum())
+                .collect();
             // Plane steps.
             let bl = block_len(k);
             let dplanes: Vec<[f64; 3]> = lin
@@ -1162,7 +1210,10 @@ pub fn calibrate(
                 max_step_sigma,
             });
             if trace {
-                eprintln!("[calib] outer {outer} inner {inner} step {step} max {max_step_sigma:.3} at {:?}", clock.elapsed());
+                eprintln!(
+                    "[calib] outer {outer} inner {inner} step {step} max {max_step_sigma:.3} at {:?}",
+                    clock.elapsed()
+                );
             }
             if max_step_sigma < settings.step_tolerance || max_step_typical < settings.typical_tolerance {
                 break;
@@ -1181,10 +1232,7 @@ pub fn calibrate(
                     .map(|(i, (a, b))| (a - b).abs() / f(i))
                     .fold(0.0, f64::max)
             };
-            (
-                by(&|i| last_sigma[i].max(1e-300)),
-                by(&|i| unknowns[i].typical()),
-            )
+            (by(&|i| last_sigma[i].max(1e-300)), by(&|i| unknowns[i].typical()))
         });
         previous_end = Some(end);
         if trace {

@@ -44,7 +44,9 @@ pub fn read_control(path: &Path, crs: &str, frame: &LocalFrame) -> Result<Vec<Co
         path: path.to_owned(),
         source,
     })?;
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
     let header: Vec<String> = reader
         .headers()
         .map_err(|e| bad(0, format!("bad header: {e}")))?
@@ -52,7 +54,10 @@ pub fn read_control(path: &Path, crs: &str, frame: &LocalFrame) -> Result<Vec<Co
         .map(|h| h.to_ascii_lowercase())
         .collect();
     if header != ["id", "x", "y", "z", "sigma"] {
-        return Err(bad(0, format!("header must be id,x,y,z,sigma, found {}", header.join(","))));
+        return Err(bad(
+            0,
+            format!("header must be id,x,y,z,sigma, found {}", header.join(",")),
+        ));
     }
     let mut rows: Vec<(String, Vector3<f64>, f64)> = Vec::new();
     for (i, rec) in reader.records().enumerate() {
@@ -136,7 +141,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         // ECEF: the origin itself is local (0, 0, 0).
         let p = dir.path().join("c.csv");
-        std::fs::write(&p, format!("id,x,y,z,sigma\ncp1,{},{},{},0.02\n", origin.v.x, origin.v.y, origin.v.z)).unwrap();
+        std::fs::write(
+            &p,
+            format!(
+                "id,x,y,z,sigma\ncp1,{},{},{},0.02\n",
+                origin.v.x, origin.v.y, origin.v.z
+            ),
+        )
+        .unwrap();
         let c = read_control(&p, "ecef", &frame).unwrap();
         assert_eq!(c.len(), 1);
         assert!(c[0].position.norm() < 1e-6);
@@ -165,6 +177,9 @@ mod tests {
         let e = read_control(&p, "ecef", &frame).unwrap_err().to_string();
         assert!(e.contains("record 1") && e.contains("'x'"), "{e}");
         std::fs::write(&p, "id,x,y,z\na,1,2,3\n").unwrap();
-        assert!(read_control(&p, "ecef", &frame).unwrap_err().to_string().contains("header"));
+        assert!(read_control(&p, "ecef", &frame)
+            .unwrap_err()
+            .to_string()
+            .contains("header"));
     }
 }

@@ -15,11 +15,7 @@ pub struct NullDirection {
 
 impl core::fmt::Display for NullDirection {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        let terms: Vec<String> = self
-            .parameters
-            .iter()
-            .map(|(n, w)| format!("{w:+.3}·{n}"))
-            .collect();
+        let terms: Vec<String> = self.parameters.iter().map(|(n, w)| format!("{w:+.3}·{n}")).collect();
         write!(f, "[{}] (singular value {:.3e})", terms.join(" "), self.singular_value)
     }
 }

@@ -244,7 +244,12 @@ pub fn find_patches(
     radius: Option<f64>,
 ) -> PatchSet {
     let radius = radius.or(settings.radius).unwrap_or_else(|| {
-        let mut d: Vec<f64> = trees.members.iter().map(|m| density(points, m)).filter(|d| *d > 0.0).collect();
+        let mut d: Vec<f64> = trees
+            .members
+            .iter()
+            .map(|m| density(points, m))
+            .filter(|d| *d > 0.0)
+            .collect();
         d.sort_by(f64::total_cmp);
         radius_for_density(d.get(d.len() / 2).copied().unwrap_or(0.0))
     });
@@ -255,7 +260,9 @@ pub fn find_patches(
         let mut first: HashMap<(i64, i64), u32> = HashMap::new();
         for &i in m.iter().step_by(3) {
             let p = points[i as usize];
-            first.entry(((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64)).or_insert(i);
+            first
+                .entry(((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64))
+                .or_insert(i);
         }
         for (c, i) in first {
             seeds.entry(c).or_default().push((k, i));

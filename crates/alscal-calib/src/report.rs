@@ -30,7 +30,9 @@ pub fn histogram_svg(title: &str, v: &[f64], limit: f64, colour: &str) -> String
     let (w, h, bins) = (420.0, 220.0, 60usize);
     let mut counts = vec![0usize; bins];
     for x in v.iter().filter(|x| x.is_finite()) {
-        let b = (((x / limit) + 1.0) * 0.5 * bins as f64).floor().clamp(0.0, bins as f64 - 1.0) as usize;
+        let b = (((x / limit) + 1.0) * 0.5 * bins as f64)
+            .floor()
+            .clamp(0.0, bins as f64 - 1.0) as usize;
         counts[b] += 1;
     }
     let max = counts.iter().copied().max().unwrap_or(1).max(1) as f64;
@@ -206,21 +208,61 @@ pub fn html(doc: &CalibrationDocument) -> String {
     let row = |s: &mut String, name: &str, x: f64, y: f64| {
         let _ = write!(s, "<tr><td class='l'>{name}</td><td>{x:.4}</td><td>{y:.4}</td></tr>");
     };
-    row(&mut s, "height difference RMS, flat patches (m)", b.height.rms, a.height.rms);
-    row(&mut s, "per-patch mean height difference RMS (m)", b.height_patch_mean.rms, a.height_patch_mean.rms);
-    row(&mut s, "point-to-plane distance RMS, all patches (m)", b.normal_distance.rms, a.normal_distance.rms);
-    row(&mut s, "strip-pair planimetric shift RMS (m)", b.planimetric_rms, a.planimetric_rms);
-    row(&mut s, "strip-pair height shift RMS (m)", b.pair_height_rms, a.pair_height_rms);
+    row(
+        &mut s,
+        "height difference RMS, flat patches (m)",
+        b.height.rms,
+        a.height.rms,
+    );
+    row(
+        &mut s,
+        "per-patch mean height difference RMS (m)",
+        b.height_patch_mean.rms,
+        a.height_patch_mean.rms,
+    );
+    row(
+        &mut s,
+        "point-to-plane distance RMS, all patches (m)",
+        b.normal_distance.rms,
+        a.normal_distance.rms,
+    );
+    row(
+        &mut s,
+        "strip-pair planimetric shift RMS (m)",
+        b.planimetric_rms,
+        a.planimetric_rms,
+    );
+    row(
+        &mut s,
+        "strip-pair height shift RMS (m)",
+        b.pair_height_rms,
+        a.pair_height_rms,
+    );
     row(&mut s, "within-strip noise level (m)", b.noise_rms, a.noise_rms);
     if b.control_summary.count > 0 {
-        row(&mut s, "control residual RMS (m)", b.control_summary.rms, a.control_summary.rms);
+        row(
+            &mut s,
+            "control residual RMS (m)",
+            b.control_summary.rms,
+            a.control_summary.rms,
+        );
     }
     s.push_str("</table>");
     let lim_b = (3.0 * b.normal_distance.rms).max(1e-3);
     let lim_a = (4.0 * a.normal_distance.rms).max(1e-3);
     s.push_str("<h2>Residual histograms</h2>");
-    s.push_str(&histogram_svg("Point-to-plane distances before", &b.sample, lim_b, "#c44"));
-    s.push_str(&histogram_svg("Point-to-plane distances after", &a.sample, lim_a, "#48c"));
+    s.push_str(&histogram_svg(
+        "Point-to-plane distances before",
+        &b.sample,
+        lim_b,
+        "#c44",
+    ));
+    s.push_str(&histogram_svg(
+        "Point-to-plane distances after",
+        &a.sample,
+        lim_a,
+        "#48c",
+    ));
     s.push_str("<h2>Strip-difference maps (mean height difference per flat patch)</h2>");
     let mb = (2.0 * b.height_patch_mean.rms).max(1e-3);
     let ma = (3.0 * a.height_patch_mean.rms).max(1e-3);

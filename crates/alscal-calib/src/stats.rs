@@ -130,7 +130,12 @@ struct PatchOut {
 }
 
 /// The discrepancies of `system` on the pulses of `set`.
-pub fn discrepancies(survey: &Survey, system: &SystemModel, set: &PatchSet, controls: &[ControlTarget]) -> Discrepancies {
+pub fn discrepancies(
+    survey: &Survey,
+    system: &SystemModel,
+    set: &PatchSet,
+    controls: &[ControlTarget],
+) -> Discrepancies {
     let geo = Georeferencer::new(system);
     let outs: Vec<PatchOut> = set
         .patches
@@ -170,8 +175,12 @@ pub fn discrepancies(survey: &Survey, system: &SystemModel, set: &PatchSet, cont
                 }
                 return out;
             }
-            let Some(a_pts) = by_strip.get(&p.seed_strip) else { return out };
-            let Some(fa) = fit_plane(a_pts.iter().copied()) else { return out };
+            let Some(a_pts) = by_strip.get(&p.seed_strip) else {
+                return out;
+            };
+            let Some(fa) = fit_plane(a_pts.iter().copied()) else {
+                return out;
+            };
             let flat = fa.normal.z >= FLAT_COS;
             if flat {
                 out.noise = Some(fa.rms());
@@ -193,7 +202,8 @@ pub fn discrepancies(survey: &Survey, system: &SystemModel, set: &PatchSet, cont
                         flat_n += 1;
                     }
                 }
-                out.pair_means.push((p.seed_strip, *s, fa.normal, sum / xs.len() as f64));
+                out.pair_means
+                    .push((p.seed_strip, *s, fa.normal, sum / xs.len() as f64));
             }
             if flat && flat_n > 0 {
                 out.flat_mean = Some(MapPoint {
@@ -238,7 +248,11 @@ pub fn discrepancies(survey: &Survey, system: &SystemModel, set: &PatchSet, cont
                 a,
                 b,
                 patches: count,
-                shift: if ok { m.try_inverse().map(|i| (i * v).into()) } else { None },
+                shift: if ok {
+                    m.try_inverse().map(|i| (i * v).into())
+                } else {
+                    None
+                },
             }
         })
         .collect();
@@ -250,7 +264,11 @@ pub fn discrepancies(survey: &Survey, system: &SystemModel, set: &PatchSet, cont
             (det.iter().map(|s| f(s).powi(2)).sum::<f64>() / det.len() as f64).sqrt()
         }
     };
-    let sample: Vec<f64> = distances.iter().step_by((distances.len() / 20000).max(1)).copied().collect();
+    let sample: Vec<f64> = distances
+        .iter()
+        .step_by((distances.len() / 20000).max(1))
+        .copied()
+        .collect();
     let control_dz: Vec<f64> = control.iter().map(|c| c.dz).collect();
     Discrepancies {
         height: Summary::of(&heights),

@@ -140,9 +140,16 @@ impl Ground {
     fn plane_at(&self, e: f64, n: f64) -> (Vector3<f64>, f64) {
         let (ge, gn, z0) = match *self {
             Ground::Plane { ge, gn } => (ge, gn, 0.0),
-            Ground::Facets { cell, max_gradient, seed } => {
+            Ground::Facets {
+                cell,
+                max_gradient,
+                seed,
+            } => {
                 let (i, j) = ((e / cell).floor() as i64, (n / cell).floor() as i64);
-                let mut r = ChaCha8Rng::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F));
+                let mut r = ChaCha8Rng::seed_from_u64(
+                    seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                        ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F),
+                );
                 let ge = r.random_range(-max_gradient..max_gradient);
                 let gn = r.random_range(-max_gradient..max_gradient);
                 let (ce, cn) = ((i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell);
@@ -174,8 +181,14 @@ impl BuildingIndex {
         let mut cells: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
         for (k, b) in buildings.iter().enumerate() {
             let r = 0.5 * b.length.hypot(b.width);
-            let (i0, i1) = (((b.east - r) / cell).floor() as i64, ((b.east + r) / cell).floor() as i64);
-            let (j0, j1) = (((b.north - r) / cell).floor() as i64, ((b.north + r) / cell).floor() as i64);
+            let (i0, i1) = (
+                ((b.east - r) / cell).floor() as i64,
+                ((b.east + r) / cell).floor() as i64,
+            );
+            let (j0, j1) = (
+                ((b.north - r) / cell).floor() as i64,
+                ((b.north + r) / cell).floor() as i64,
+            );
             for i in i0..=i1 {
                 for j in j0..=j1 {
                     cells.entry((i, j)).or_default().push(k);
@@ -187,8 +200,14 @@ impl BuildingIndex {
     /// Buildings near the segment from `p` to `q` (horizontal bounding box of the two).
     fn near(&self, p: &Vector3<f64>, q: &Vector3<f64>, out: &mut Vec<usize>) {
         out.clear();
-        let (i0, i1) = ((p.x.min(q.x) / self.cell).floor() as i64, (p.x.max(q.x) / self.cell).floor() as i64);
-        let (j0, j1) = ((p.y.min(q.y) / self.cell).floor() as i64, (p.y.max(q.y) / self.cell).floor() as i64);
+        let (i0, i1) = (
+            (p.x.min(q.x) / self.cell).floor() as i64,
+            (p.x.max(q.x) / self.cell).floor() as i64,
+        );
+        let (j0, j1) = (
+            (p.y.min(q.y) / self.cell).floor() as i64,
+            (p.y.max(q.y) / self.cell).floor() as i64,
+        );
         for i in i0..=i1 {
             for j in j0..=j1 {
                 if let Some(v) = self.cells.get(&(i, j)) {
@@ -363,9 +382,21 @@ impl SyntheticSurvey {
         };
         let swath = 2.0 * height * 30f64.to_radians().tan();
         vec![
-            NominalStrip { heading: 0.0, cross_offset: -0.25 * swath, ..base },
-            NominalStrip { heading: 180.0, cross_offset: -0.25 * swath, ..base },
-            NominalStrip { heading: 0.0, cross_offset: 0.25 * swath, ..base },
+            NominalStrip {
+                heading: 0.0,
+                cross_offset: -0.25 * swath,
+                ..base
+            },
+            NominalStrip {
+                heading: 180.0,
+                cross_offset: -0.25 * swath,
+                ..base
+            },
+            NominalStrip {
+                heading: 0.0,
+                cross_offset: 0.25 * swath,
+                ..base
+            },
             NominalStrip { heading: 90.0, ..base },
             NominalStrip {
                 heading: 180.0,

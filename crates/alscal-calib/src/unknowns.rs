@@ -175,7 +175,10 @@ pub fn resolve_list(names: &[String], system: &SystemModel) -> Result<Vec<Unknow
     for n in names {
         let comps = Param::components_of(n).ok_or_else(|| CalibError::UnknownParameter { name: n.clone() })?;
         for p in comps {
-            let g = groups.iter().find(|g| g.contains(*p)).expect("every component in a group");
+            let g = groups
+                .iter()
+                .find(|g| g.contains(*p))
+                .expect("every component in a group");
             if out.iter().any(|u| u.name == g.name) {
                 continue;
             }
@@ -211,7 +214,11 @@ mod tests {
     fn groups_expand_and_identities_merge() {
         let sys = SystemModel::default();
         let u = resolve_list(
-            &["boresight".into(), "scan_angle_offset".into(), "lever_arm_antenna".into()],
+            &[
+                "boresight".into(),
+                "scan_angle_offset".into(),
+                "lever_arm_antenna".into(),
+            ],
             &sys,
         )
         .unwrap();

@@ -75,16 +75,32 @@ fn default_scenario_with_issue_6_errors_is_calibrated_from_the_strips() {
             .unwrap_or_else(|| panic!("{p} not estimated"));
         let t = truth_of(&est.members);
         assert!((est.estimate - t).abs() <= tol, "{}: {} vs {t}", est.name, est.estimate);
-        assert!((est.estimate - t).abs() <= 3.0 * est.sigma, "{}: {} vs {t} ± {}", est.name, est.estimate, est.sigma);
+        assert!(
+            (est.estimate - t).abs() <= 3.0 * est.sigma,
+            "{}: {} vs {t} ± {}",
+            est.name,
+            est.estimate,
+            est.sigma
+        );
     }
     let before = discrepancies(&survey, &nominal, &cal.patch_set, &[]);
     let after = discrepancies(&survey, &cal.system, &cal.patch_set, &[]);
     let ideal = discrepancies(&survey, &truth, &cal.patch_set, &[]);
     println!(
         "height RMS before {:.4} after {:.4} true system {:.4}; planimetric {:.4} -> {:.4} (true {:.4})",
-        before.height.rms, after.height.rms, ideal.height.rms, before.planimetric_rms, after.planimetric_rms, ideal.planimetric_rms
+        before.height.rms,
+        after.height.rms,
+        ideal.height.rms,
+        before.planimetric_rms,
+        after.planimetric_rms,
+        ideal.planimetric_rms
     );
     // Down to the floor the navigation noise leaves (what the true system gives on the same pulses).
-    assert!(after.height.rms <= 1.05 * ideal.height.rms, "{} vs {}", after.height.rms, ideal.height.rms);
+    assert!(
+        after.height.rms <= 1.05 * ideal.height.rms,
+        "{} vs {}",
+        after.height.rms,
+        ideal.height.rms
+    );
     assert!(before.height.rms > 3.0 * after.height.rms);
 }

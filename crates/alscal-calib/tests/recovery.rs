@@ -21,13 +21,24 @@ fn estimate_with<'a>(cal: &'a Calibration, p: Param) -> &'a Estimate {
     cal.estimates
         .iter()
         .find(|e| e.members.iter().any(|(n, _)| n == p.name()))
-        .unwrap_or_else(|| panic!("{p} not estimated: {:?}", cal.estimates.iter().map(|e| &e.name).collect::<Vec<_>>()))
+        .unwrap_or_else(|| {
+            panic!(
+                "{p} not estimated: {:?}",
+                cal.estimates.iter().map(|e| &e.name).collect::<Vec<_>>()
+            )
+        })
 }
 
 fn run(s: &SyntheticSurvey, start: &SystemModel, params: &str) -> (Survey, Result<Calibration, CalibError>) {
     let d = s.generate();
     let survey = Survey::new(d.trajectory, d.measurements, d.strips, start).unwrap();
-    let cal = calibrate(&survey, start, &ParamChoice::parse(params).unwrap(), &[], &Settings::default());
+    let cal = calibrate(
+        &survey,
+        start,
+        &ParamChoice::parse(params).unwrap(),
+        &[],
+        &Settings::default(),
+    );
     (survey, cal)
 }
 
@@ -62,16 +73,22 @@ fn check_within_3_sigma(cal: &Calibration, truth: &SystemModel) {
 /// the strip-to-strip height RMS at the noise level.
 fn check_issue_tolerances(survey: &Survey, cal: &Calibration, truth: &SystemModel, start: &SystemModel) {
     for (p, tol) in [
-        (Param::BoresightRoll, 0.002),  // deg: rotation about the scan axis (with scan_angle_offset)
+        (Param::BoresightRoll, 0.002), // deg: rotation about the scan axis (with scan_angle_offset)
         (Param::BoresightPitch, 0.002), // deg: about the scanner's y axis (with scan_plane_tilt)
-        (Param::BoresightYaw, 0.002),   // deg
-        (Param::RangeBias, 0.01),       // m
+        (Param::BoresightYaw, 0.002),  // deg
+        (Param::RangeBias, 0.01),      // m
         (Param::LeverArmScannerX, 0.01),
         (Param::LeverArmScannerY, 0.01),
     ] {
         let e = estimate_with(cal, p);
         let t = truth_of(e, truth);
-        assert!((e.estimate - t).abs() <= tol, "{}: {} vs truth {} (tolerance {tol})", e.name, e.estimate, t);
+        assert!(
+            (e.estimate - t).abs() <= tol,
+            "{}: {} vs truth {} (tolerance {tol})",
+            e.name,
+            e.estimate,
+            t
+        );
     }
     let set = &cal.patch_set;
     let before = discrepancies(survey, start, set, &[]);
@@ -83,7 +100,12 @@ fn check_issue_tolerances(survey: &Survey, cal: &Calibration, truth: &SystemMode
     );
     // "Down to the noise level": within 5 % of what the true system gives on the same pulses (the
     // noise of the points and of the fitted planes; 5 % allows the estimates' own uncertainty).
-    assert!(after.height.rms <= 1.05 * ideal.height.rms, "{} vs {}", after.height.rms, ideal.height.rms);
+    assert!(
+        after.height.rms <= 1.05 * ideal.height.rms,
+        "{} vs {}",
+        after.height.rms,
+        ideal.height.rms
+    );
     assert!(before.height.rms > 5.0 * after.height.rms);
 }
 
@@ -161,11 +183,27 @@ fn listed_parameters_are_recovered_over_faceted_terrain_with_another_flight_plan
         ..Default::default()
     };
     let strips = vec![
-        NominalStrip { heading: 60.0, cross_offset: -80.0, ..base },
-        NominalStrip { heading: 240.0, cross_offset: 80.0, ..base },
+        NominalStrip {
+            heading: 60.0,
+            cross_offset: -80.0,
+            ..base
+        },
+        NominalStrip {
+            heading: 240.0,
+            cross_offset: 80.0,
+            ..base
+        },
         NominalStrip { heading: 150.0, ..base },
-        NominalStrip { heading: 330.0, cross_offset: 60.0, ..base },
-        NominalStrip { heading: 60.0, flying_height: 700.0, ..base },
+        NominalStrip {
+            heading: 330.0,
+            cross_offset: 60.0,
+            ..base
+        },
+        NominalStrip {
+            heading: 60.0,
+            flying_height: 700.0,
+            ..base
+        },
     ];
     let buildings: Vec<Building> = building_grid(600.0, 70.0, 11)
         .into_iter()
@@ -193,15 +231,26 @@ fn listed_parameters_are_recovered_over_faceted_terrain_with_another_flight_plan
     let mut start = SystemModel::default();
     start.errors[Param::BoresightRoll] = 0.05;
     start.errors[Param::LeverArmScannerY] = 0.02;
-    let (survey, cal) = run(&s, &start, "boresight,range_bias,scan_angle_offset,scan_plane_tilt,lever_arm_scanner.x,lever_arm_scanner.y");
+    let (survey, cal) = run(
+        &s,
+        &start,
+        "boresight,range_bias,scan_angle_offset,scan_plane_tilt,lever_arm_scanner.x,lever_arm_scanner.y",
+    );
     let cal = cal.unwrap();
     assert!(cal.converged, "{:?}", cal.warnings);
-    assert_eq!(cal.estimates.len(), 6, "roll/offset and pitch/tilt are one parameter each");
+    assert_eq!(
+        cal.estimates.len(),
+        6,
+        "roll/offset and pitch/tilt are one parameter each"
+    );
     check_within_3_sigma(&cal, &truth);
     check_issue_tolerances(&survey, &cal, &truth, &start);
     // The combined parameter's estimate went to the first member asked for; the other kept its
     // starting value (no invented split).
-    assert_eq!(cal.system.errors[Param::ScanAngleOffset], start.errors[Param::ScanAngleOffset]);
+    assert_eq!(
+        cal.system.errors[Param::ScanAngleOffset],
+        start.errors[Param::ScanAngleOffset]
+    );
 }
 
 #[test]
@@ -216,8 +265,14 @@ fn flat_ground_flown_in_one_direction_is_reported_unobservable() {
     };
     let s = SyntheticSurvey {
         strips: vec![
-            NominalStrip { cross_offset: -150.0, ..base },
-            NominalStrip { cross_offset: 150.0, ..base },
+            NominalStrip {
+                cross_offset: -150.0,
+                ..base
+            },
+            NominalStrip {
+                cross_offset: 150.0,
+                ..base
+            },
         ],
         scene: Scene {
             ground: Ground::Plane { ge: 0.0, gn: 0.0 },
@@ -235,7 +290,11 @@ fn flat_ground_flown_in_one_direction_is_reported_unobservable() {
             let text: Vec<String> = directions.iter().map(|d| d.to_string()).collect();
             println!("{text:?}\n{advice}");
             // Over flat ground boresight pitch and yaw move points only horizontally: not seen.
-            let named = |n: &str| directions.iter().any(|d| d.parameters.iter().any(|(m, _)| m.contains(n)));
+            let named = |n: &str| {
+                directions
+                    .iter()
+                    .any(|d| d.parameters.iter().any(|(m, _)| m.contains(n)))
+            };
             assert!(named("boresight.pitch"), "{text:?}");
             assert!(named("boresight.yaw"), "{text:?}");
         }
@@ -272,7 +331,11 @@ fn control_points_determine_the_vertical_gnss_bias_that_strips_cannot() {
     for i in -4..=4 {
         for j in -4..=4 {
             let (e, nn) = (i as f64 * 60.0 + 30.0, j as f64 * 60.0 + 30.0);
-            if s.scene.buildings.iter().any(|b| (b.east - e).hypot(b.north - nn) < 25.0) {
+            if s.scene
+                .buildings
+                .iter()
+                .any(|b| (b.east - e).hypot(b.north - nn) < 25.0)
+            {
                 continue;
             }
             let p = d.frame.to_ecef(&nalgebra::Vector3::new(e, nn, 0.0));
@@ -285,8 +348,14 @@ fn control_points_determine_the_vertical_gnss_bias_that_strips_cannot() {
     let control = read_control(&path, "ecef", &survey.frame).unwrap();
     assert!(control.len() > 20);
     // Without control the vertical bias is absorbed by the planes: reported, not solved.
-    let err = calibrate(&survey, &start, &ParamChoice::parse("boresight,gnss_bias_ned.d").unwrap(), &[], &Settings::default())
-        .unwrap_err();
+    let err = calibrate(
+        &survey,
+        &start,
+        &ParamChoice::parse("boresight,gnss_bias_ned.d").unwrap(),
+        &[],
+        &Settings::default(),
+    )
+    .unwrap_err();
     assert!(matches!(err, CalibError::Unobservable { .. }), "{err}");
     assert!(err.to_string().contains("gnss_bias_ned.d"), "{err}");
     let cal = calibrate(

@@ -64,7 +64,10 @@ fn calibrate_writes_estimates_system_and_report_and_reduces_the_discrepancies() 
         .arg(sim.join("measurements.alsm"))
         .arg("--system")
         .arg(&nominal)
-        .args(["--params", "boresight,range_bias,scan_angle_offset,lever_arm_scanner.x,lever_arm_scanner.y"])
+        .args([
+            "--params",
+            "boresight,range_bias,scan_angle_offset,lever_arm_scanner.x,lever_arm_scanner.y",
+        ])
         .arg("--output")
         .arg(&cal)
         .arg("--las-out")
@@ -72,17 +75,33 @@ fn calibrate_writes_estimates_system_and_report_and_reduces_the_discrepancies() 
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}\n{}", stdout, String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        stdout,
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("report:"), "{stdout}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(cal.join("calibration.json")).unwrap()).unwrap();
     let est = json["estimates"].as_array().unwrap();
     // roll/offset merged; pitch/tilt merged; yaw; range bias; two lever arms.
     assert_eq!(est.len(), 6, "{est:?}");
-    let roll = est.iter().find(|e| e["name"] == "boresight.roll-scan_angle_offset").unwrap();
+    let roll = est
+        .iter()
+        .find(|e| e["name"] == "boresight.roll-scan_angle_offset")
+        .unwrap();
     // Truth 0.2 − 0.03 = 0.17°; with 2 cm range noise and no navigation noise, 0.002° is loose.
     assert!((roll["estimate"].as_f64().unwrap() - 0.17).abs() < 0.002, "{roll}");
-    for key in ["sigma0", "iterations", "observations", "outliers", "correlation", "before", "after"] {
+    for key in [
+        "sigma0",
+        "iterations",
+        "observations",
+        "outliers",
+        "correlation",
+        "before",
+        "after",
+    ] {
         assert!(!json[key].is_null(), "missing {key}");
     }
     let before = json["before"]["height"]["rms"].as_f64().unwrap();

@@ -169,7 +169,8 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             s.len()
         });
     }
-    let survey = Survey::new(trajectory.clone(), ms, strips, &system).with_context(|| format!("{}", mpath.display()))?;
+    let survey =
+        Survey::new(trajectory.clone(), ms, strips, &system).with_context(|| format!("{}", mpath.display()))?;
     let control = match &a.control {
         Some(p) => read_control(p, &a.control_crs, &survey.frame)?,
         None => Vec::new(),

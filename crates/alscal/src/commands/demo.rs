@@ -95,8 +95,14 @@ pub fn run(a: DemoArgs) -> Result<()> {
     let trajectory = read_trajectory(sim_dir.join("trajectory.sbet"))?;
     let (ms, strips) = read_measurements(&sim_dir.join("measurements.alsm"))?;
     let survey = Survey::new(trajectory, ms, strips, &sim.nominal_system)?;
-    let (cal, before, after) =
-        calibrate_and_write(&survey, &sim.nominal_system, "auto", &[], &Settings::default(), &cal_dir)?;
+    let (cal, before, after) = calibrate_and_write(
+        &survey,
+        &sim.nominal_system,
+        "auto",
+        &[],
+        &Settings::default(),
+        &cal_dir,
+    )?;
     let ideal = discrepancies(&survey, &sim.truth_system, &cal.patch_set, &[]);
     println!(
         "3. calibrated from the strip overlaps ({} observations on {} patches, {} outliers, σ0 {:.2}), {:.1} s  -> {}",
