@@ -169,6 +169,10 @@ pub struct ControlTarget {
     pub plane: Option<(Vector3<f64>, f64)>,
 }
 
+/// A control target's prior on its plane: σ of the offset, and optionally the target normal with the
+/// σ of the tilt (radians).
+type ControlPrior = (f64, Option<(Vector3<f64>, f64)>);
+
 /// The state of one plane unknown.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub(crate) struct PlaneState {
@@ -178,7 +182,7 @@ pub(crate) struct PlaneState {
     t1: Vector3<f64>,
     t2: Vector3<f64>,
     /// `(σ of s, optional (target normal, σ of the tilt in radians))` for a control.
-    prior: Option<(f64, Option<(Vector3<f64>, f64)>)>,
+    prior: Option<ControlPrior>,
 }
 
 impl PlaneState {
@@ -631,12 +635,13 @@ fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
     let typ: Vec<f64> = unknowns.iter().map(|u| u.typical()).collect();
     let mut absorbed = Vec::new();
     let mut scale = vec![0.0; k];
-    for i in 0..k {
+    for (i, sc) in scale.iter_mut().enumerate() {
         let sii = lin.s[i * k + i];
-        if !(sii > ABSORBED * lin.diag[i]) || sii <= 0.0 {
-            absorbed.push(i);
+        // NaN counts as absorbed too.
+        if sii > ABSORBED * lin.diag[i] && sii > 0.0 {
+            *sc = 1.0 / sii.sqrt();
         } else {
-            scale[i] = 1.0 / sii.sqrt();
+            absorbed.push(i);
         }
     }
     let c = DMatrix::from_fn(k, k, |i, j| lin.s[i * k + j] * scale[i] * scale[j]);
@@ -645,9 +650,7 @@ fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
     let min = eig
         .eigenvalues
         .iter()
-        .enumerate()
-        .filter(|(j, _)| !absorbed.contains(j) || true)
-        .map(|(_, v)| *v)
+        .copied()
         .fold(f64::INFINITY, f64::min);
     let mut inv_c = DMatrix::zeros(k, k);
     let mut null = Vec::new();
@@ -753,12 +756,12 @@ fn check_design(
     }
     if directions.is_empty() {
         // Weakly determined: σ far above the typical size (with unit a-priori variance).
-        for i in 0..k {
-            let ratio = sol.inverse[(i, i)].max(0.0).sqrt() / unknowns[i].typical();
+        for (i, u) in unknowns.iter().enumerate() {
+            let ratio = sol.inverse[(i, i)].max(0.0).sqrt() / u.typical();
             if ratio > settings.unobservable_sigma_ratio {
                 directions.push(NullDirection {
                     singular_value: 1.0 / (ratio * ratio),
-                    parameters: vec![(unknowns[i].name.clone(), 1.0)],
+                    parameters: vec![(u.name.clone(), 1.0)],
                 });
             }
         }

@@ -235,6 +235,9 @@ pub fn radius_for_density(rho: f64) -> f64 {
     (30.0 / (core::f64::consts::PI * rho)).sqrt().clamp(1.5, 30.0)
 }
 
+/// A seed cell: its grid index and a seed point (strip slot, measurement index) per strip.
+type Cell = ((i64, i64), Vec<(usize, u32)>);
+
 /// Finds the planar patches of the current point cloud (see the module documentation).
 pub fn find_patches(
     points: &[[f64; 3]],
@@ -268,7 +271,7 @@ pub fn find_patches(
             seeds.entry(c).or_default().push((k, i));
         }
     }
-    let mut cells: Vec<((i64, i64), Vec<(usize, u32)>)> = seeds.into_iter().collect();
+    let mut cells: Vec<Cell> = seeds.into_iter().collect();
     cells.sort_by_key(|(c, _)| *c);
     for (_, v) in cells.iter_mut() {
         v.sort();

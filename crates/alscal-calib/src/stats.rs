@@ -118,6 +118,9 @@ pub struct Discrepancies {
     pub sample: Vec<f64>,
 }
 
+/// Per strip pair: `Σ n nᵀ`, `Σ n d`, patch count.
+type PairNormals = (Matrix3<f64>, Vector3<f64>, usize);
+
 const FLAT_COS: f64 = 0.984_807_753_012_208; // cos 10°
 
 struct PatchOut {
@@ -220,7 +223,7 @@ pub fn discrepancies(
     let mut noise2 = Vec::new();
     let mut map = Vec::new();
     let mut control = Vec::new();
-    let mut pairs: BTreeMap<(u16, u16), (Matrix3<f64>, Vector3<f64>, usize)> = BTreeMap::new();
+    let mut pairs: BTreeMap<(u16, u16), PairNormals> = BTreeMap::new();
     for o in outs {
         heights.extend(o.heights);
         distances.extend(o.distances);
