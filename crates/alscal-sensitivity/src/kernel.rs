@@ -23,6 +23,7 @@
 //! (unperturbed) ground point `P`.
 
 use alscal_model::frames::{Ecef, Vector};
+use alscal_model::geodesy::{geodetic_to_ecef_trig, r_gw_trig};
 use alscal_model::georef::{Georeferencer, Measurement};
 use alscal_model::jacobian::{JacobianEvaluator, PointJacobian};
 use alscal_model::params::{Param, N_PARAMS};
@@ -46,12 +47,28 @@ pub struct PointDisplacements {
     pub time_offset_fallback: bool,
 }
 
+impl Default for PointDisplacements {
+    fn default() -> Self {
+        Self {
+            point: Vector::zeros(),
+            exact: [[0.0; 3]; N_PARAMS],
+            first_order: [[0.0; 3]; N_PARAMS],
+            time_offset_fallback: false,
+        }
+    }
+}
+
 /// Everything that is constant over a survey: the system, its typical errors and the trajectory.
 #[derive(Clone, Debug)]
 pub struct DisplacementKernel<'a> {
     trajectory: &'a Trajectory,
     /// The trajectory's rate per segment (constant within one).
     rates: Vec<PoseRate>,
+    /// Per segment, the body rotation over the time-offset perturbation, `exp([ω]× δt_typ)`
+    /// (empty when the budget's time offset is zero).
+    time_rotations: Vec<Matrix3<f64>>,
+    /// The time-offset perturbation `δt_typ`, seconds.
+    time_step: f64,
     jacobian: JacobianEvaluator,
     base: Georeferencer,
     perturbed: [Georeferencer; N_PARAMS],
@@ -65,8 +82,9 @@ pub struct DisplacementKernel<'a> {
 enum Exact {
     /// Only `ρ*`: `M R_LN* d (ρ*_k − ρ*)`.
     Range,
-    /// Only the beam `d(α*, ε)`: `M R_LN* (d_k − d) ρ*`.
-    Beam,
+    /// Only the beam `d(α*, ε)`: `M R_LN* (d_k − d) ρ*`, with `(sin ε_k, cos ε_k)` of the
+    /// perturbed tilt.
+    Beam(f64, f64),
     /// Only `R_LN*`: `M (R_LN*_k − R_LN*) d ρ*`.
     Mounting(Matrix3<f64>),
     /// Only `ΔR_NG`: `R_GW (ΔR_NG_k − ΔR_NG) R_NG b`.
@@ -98,7 +116,10 @@ fn classify(base: &Georeferencer, g: &Georeferencer) -> Exact {
     match changed {
         0 => Exact::None,
         1 if range => Exact::Range,
-        1 if beam => Exact::Beam,
+        1 if beam => {
+            let (st, ct) = g.tilt.sin_cos();
+            Exact::Beam(st, ct)
+        }
         1 if mounting => Exact::Mounting(g.r_ln.m - base.r_ln.m),
         1 if ins => Exact::Ins(g.dr_ng.m - base.dr_ng.m),
         1 if lever => Exact::Lever(g.lever.v - base.lever.v),
@@ -116,21 +137,41 @@ fn classify(base: &Georeferencer, g: &Georeferencer) -> Exact {
 pub fn enu_rotation_at(p: &Vector<Ecef>) -> Matrix3<f64> {
     use alscal_model::geodesy::{WGS84_A, WGS84_B, WGS84_E2, WGS84_EP2, WGS84_F};
     let (x, y, z) = (p.v.x, p.v.y, p.v.z);
-    let r = x.hypot(y);
+    let r = (x * x + y * y).sqrt();
     let (so, co) = if r > 0.0 { (y / r, x / r) } else { (0.0, 1.0) };
     // tan β = z / ((1 − f) r); tan φ = (z + e'² b sin³β) / (r − e² a cos³β); tan β = (1 − f) tan φ.
     let (mut nb, mut db) = (z, (1.0 - WGS84_F) * r);
     let (mut sl, mut cl) = (0.0, 1.0);
     for _ in 0..2 {
-        let h = nb.hypot(db);
+        let h = (nb * nb + db * db).sqrt();
         let (sb, cb) = (nb / h, db / h);
         let n = z + WGS84_EP2 * WGS84_B * sb * sb * sb;
         let d = r - WGS84_E2 * WGS84_A * cb * cb * cb;
-        let hh = n.hypot(d);
+        let hh = (n * n + d * d).sqrt();
         (sl, cl) = (n / hh, d / hh);
         (nb, db) = ((1.0 - WGS84_F) * sl, cl);
     }
     Matrix3::new(-so, co, 0.0, -sl * co, -sl * so, cl, cl * co, cl * so, sl)
+}
+
+/// `(sin x, cos x)`, by their Taylor series for |x| < 1e-3 (terms to x⁶: the remainder is below
+/// 1e-22, under the rounding of the result), by `sin_cos` otherwise.
+#[inline]
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 1e-3 {
+        let x2 = x * x;
+        // Multiplications by the reciprocals (their rounding is far below the terms' size).
+        const S3: f64 = 1.0 / 6.0;
+        const S5: f64 = 1.0 / 20.0;
+        const C4: f64 = 1.0 / 12.0;
+        const C6: f64 = 1.0 / 30.0;
+        (
+            x * (1.0 - x2 * S3 * (1.0 - x2 * S5)),
+            1.0 - x2 * 0.5 * (1.0 - x2 * C4 * (1.0 - x2 * C6)),
+        )
+    } else {
+        x.sin_cos()
+    }
 }
 
 impl<'a> DisplacementKernel<'a> {
@@ -144,7 +185,7 @@ impl<'a> DisplacementKernel<'a> {
         });
         let exact = perturbed.map(|g| classify(&base, &g));
         let samples = trajectory.samples();
-        let rates = samples
+        let rates: Vec<PoseRate> = samples
             .windows(2)
             .map(|w| {
                 trajectory
@@ -152,9 +193,20 @@ impl<'a> DisplacementKernel<'a> {
                     .expect("a segment's midpoint lies in the trajectory")
             })
             .collect();
+        let time_step = budget.typical(Param::TimeOffset) * Param::TimeOffset.unit().to_si();
+        let time_rotations = if time_step != 0.0 {
+            rates
+                .iter()
+                .map(|r: &PoseRate| nalgebra::Rotation3::new(r.omega_body * time_step).into_inner())
+                .collect()
+        } else {
+            Vec::new()
+        };
         Self {
             trajectory,
             rates,
+            time_rotations,
+            time_step,
             jacobian: JacobianEvaluator::new(system),
             base,
             perturbed,
@@ -181,6 +233,19 @@ impl<'a> DisplacementKernel<'a> {
     /// between sequential calls (one for `t + δt`, one for `t + δt + δt_typ`).
     #[inline]
     pub fn evaluate(&self, m: &Measurement, hints: &mut [usize; 2]) -> Result<PointDisplacements, ModelError> {
+        let mut out = PointDisplacements::default();
+        self.evaluate_into(m, hints, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`DisplacementKernel::evaluate`], writing into `out` (no copy of the 1 KB result).
+    #[inline]
+    pub fn evaluate_into(
+        &self,
+        m: &Measurement,
+        hints: &mut [usize; 2],
+        out: &mut PointDisplacements,
+    ) -> Result<(), ModelError> {
         if !(m.range.is_finite() && m.scan_angle.is_finite()) {
             let (field, value) = if m.range.is_finite() {
                 ("scan_angle", m.scan_angle)
@@ -207,17 +272,31 @@ impl<'a> DisplacementKernel<'a> {
         let eg = enu * f.r_gw; // NED → ENU
         let r_ln = g.r_ln.m;
         let beam_enu = em * (r_ln * f.beam);
+        let alpha_star = g.scan_angle(m.scan_angle);
+        let (sa, ca) = alpha_star.sin_cos();
 
-        let mut exact = [[0.0; 3]; N_PARAMS];
-        let mut first_order = [[0.0; 3]; N_PARAMS];
-        let mut time_offset_fallback = false;
+        out.point = point;
+        out.time_offset_fallback = false;
+        let PointDisplacements {
+            exact,
+            first_order,
+            time_offset_fallback,
+            ..
+        } = out;
         for (k, gk) in self.perturbed.iter().enumerate() {
             let fo = first.column(k) * self.typical[k];
             first_order[k] = [fo.x, fo.y, fo.z];
             let e: Vector3<f64> = match &self.exact[k] {
                 Exact::None => Vector3::zeros(),
                 Exact::Range => beam_enu * (gk.range(m.range) - f.range),
-                Exact::Beam => em * (r_ln * (gk.beam(m.scan_angle).v - f.beam)) * f.range,
+                Exact::Beam(st, ct) => {
+                    // α*_k = α* + δ: sin and cos by the addition formulas, δ being small.
+                    let delta = gk.scan_angle(m.scan_angle) - alpha_star;
+                    let (sd, cd) = small_sin_cos(delta);
+                    let (sk, ck) = (sa * cd + ca * sd, ca * cd - sa * sd);
+                    let dk = Vector3::new(ck * st, sk, ck * ct);
+                    em * (r_ln * (dk - f.beam)) * f.range
+                }
                 Exact::Mounting(dr) => em * (dr * f.beam) * f.range,
                 Exact::Ins(dr) => eg * (dr * f.r_ng_body),
                 Exact::Lever(da) => em * da,
@@ -229,25 +308,48 @@ impl<'a> DisplacementKernel<'a> {
                     let q = g.gnss_bias.v + g.dr_ng.m * f.r_ng_body;
                     eg * (qk - q)
                 }
-                Exact::Time => match self
-                    .trajectory
-                    .interpolate_hinted(m.time + gk.time_offset, &mut hints[1])
-                {
-                    Ok(pose_k) => enu * (gk.point_at_pose(&pose_k, m.range, m.scan_angle) - point).v,
-                    Err(_) => {
-                        time_offset_fallback = true;
-                        fo
+                Exact::Time => {
+                    let seg = hints[0];
+                    let end = self.trajectory.samples()[seg + 1].time;
+                    if tau + self.time_step <= end && tau + self.time_step >= self.trajectory.samples()[seg].time {
+                        // Within the segment the interpolation is linear in latitude, longitude
+                        // and height and turns the body at the constant rate ω (slerp), so the
+                        // pose at τ + δt is the pose at τ moved by the rates and turned by
+                        // exp([ω]× δt): the interpolation itself, without a second search.
+                        let rate = &self.rates[seg];
+                        let pos = &pose.position;
+                        let (dl, dlo) = (rate.lat * self.time_step, rate.lon * self.time_step);
+                        let (sd, cd) = small_sin_cos(dl);
+                        let (sod, cod) = small_sin_cos(dlo);
+                        let (sl, cl) = pos.lat.sin_cos();
+                        let (so, co) = pos.lon.sin_cos();
+                        let (slk, clk) = (sl * cd + cl * sd, cl * cd - sl * sd);
+                        let (sok, cok) = (so * cod + co * sod, co * cod - so * sod);
+                        let hk = pos.height + rate.height * self.time_step;
+                        let t_w = geodetic_to_ecef_trig(sl, cl, so, co, pos.height);
+                        let t_wk = geodetic_to_ecef_trig(slk, clk, sok, cok, hk);
+                        let r_gwk = r_gw_trig(slk, clk, sok, cok).m;
+                        let r_ngk = f.r_ng * self.time_rotations[seg];
+                        let q = g.gnss_bias.v + g.dr_ng.m * f.r_ng_body;
+                        let qk = g.gnss_bias.v + g.dr_ng.m * (r_ngk * f.body);
+                        enu * ((t_wk - t_w).v + r_gwk * qk - f.r_gw * q)
+                    } else {
+                        match self
+                            .trajectory
+                            .interpolate_hinted(m.time + gk.time_offset, &mut hints[1])
+                        {
+                            Ok(pose_k) => enu * (gk.point_at_pose(&pose_k, m.range, m.scan_angle) - point).v,
+                            Err(_) => {
+                                *time_offset_fallback = true;
+                                fo
+                            }
+                        }
                     }
-                },
+                }
             };
             exact[k] = [e.x, e.y, e.z];
         }
-        Ok(PointDisplacements {
-            point,
-            exact,
-            first_order,
-            time_offset_fallback,
-        })
+        Ok(())
     }
 }
 
@@ -308,6 +410,15 @@ mod tests {
                 let got = Vector3::from(d.exact[p.index()]);
                 assert!((got - expected).norm() < 1e-7, "{p} at {i}: {got:?} vs {expected:?}");
             }
+        }
+    }
+
+    #[test]
+    fn small_angle_sine_and_cosine_are_exact_to_rounding() {
+        for x in [0.0, 1e-12, -3e-7, 5e-5, 9.99e-4, -9.99e-4, 0.002, -0.5] {
+            let (s, c) = small_sin_cos(x);
+            assert!((s - x.sin()).abs() <= 2e-19_f64.max(x.abs() * 1e-16), "{x}");
+            assert!((c - x.cos()).abs() <= 2e-16, "{x}");
         }
     }
 

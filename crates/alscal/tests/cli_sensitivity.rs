@@ -133,8 +133,8 @@ fn survey_mode_writes_every_output_and_per_point_displacements_match_the_equatio
     assert_eq!(rows.next(), Some("time,parameter,de,dn,du"));
     let rows: Vec<&str> = rows.collect();
     assert_eq!(rows.len(), 40 * 21);
-    let system = read_system(&c.path("system.toml")).unwrap();
-    let trajectory = read_trajectory(&c.path("traj.csv")).unwrap();
+    let system = read_system(c.path("system.toml")).unwrap();
+    let trajectory = read_trajectory(c.path("traj.csv")).unwrap();
     let budget = alscal_sensitivity::budget::ErrorBudget::from_path(&c.path("budget.toml")).unwrap();
     let meas = std::fs::read_to_string(c.path("meas.csv")).unwrap();
     let mut worst: f64 = 0.0;
@@ -243,7 +243,7 @@ fn bad_input_is_a_one_line_error_naming_the_file_with_no_output_left() {
         "{err}"
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(!c.path("out/sensitivity.json").exists(), "no output on failure");
+    assert!(!c.path("out").exists(), "no output directory left on failure");
     assert!(!c.path("per_point.csv").exists(), "no half-written per-point file");
     let leftovers: Vec<_> = std::fs::read_dir(c.dir.path())
         .unwrap()
@@ -255,4 +255,39 @@ fn bad_input_is_a_one_line_error_naming_the_file_with_no_output_left() {
     // Survey mode and design flags do not mix.
     let out = c.survey("meas.csv", "budget.toml", &["--flying-height", "900"]);
     assert!(!out.status.success());
+}
+
+#[test]
+fn the_issue_example_runs_as_written_with_a_default_output_directory() {
+    // `alscal sensitivity --flying-height 1000 --speed 60 --fov 60`, thinned for the test.
+    let dir = tempfile::tempdir().unwrap();
+    let out = alscal()
+        .current_dir(dir.path())
+        .args(["sensitivity", "--flying-height", "1000", "--speed", "60", "--fov", "60"])
+        .args([
+            "--pulse-rate",
+            "1000",
+            "--scan-rate",
+            "10",
+            "--length",
+            "60",
+            "--sweep-heights",
+            "1000",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("alscal-sensitivity/sensitivity.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        json["ranking"][0].as_str().unwrap().split('.').next(),
+        Some("boresight")
+    );
+    // The summary on stderr names the largest effect and the recommendation.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("boresight.roll") && err.contains("recommended for calibration"),
+        "{err}"
+    );
 }
