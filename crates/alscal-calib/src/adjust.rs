@@ -647,11 +647,7 @@ fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
     let c = DMatrix::from_fn(k, k, |i, j| lin.s[i * k + j] * scale[i] * scale[j]);
     let eig = c.symmetric_eigen();
     let max = eig.eigenvalues.iter().cloned().fold(0.0, f64::max).max(1e-300);
-    let min = eig
-        .eigenvalues
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
+    let min = eig.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
     let mut inv_c = DMatrix::zeros(k, k);
     let mut null = Vec::new();
     for (j, &ev) in eig.eigenvalues.iter().enumerate() {

@@ -17,7 +17,7 @@ fn truth_of(e: &Estimate, truth: &SystemModel) -> f64 {
         .sum()
 }
 
-fn estimate_with<'a>(cal: &'a Calibration, p: Param) -> &'a Estimate {
+fn estimate_with(cal: &Calibration, p: Param) -> &Estimate {
     cal.estimates
         .iter()
         .find(|e| e.members.iter().any(|(n, _)| n == p.name()))
