@@ -1339,6 +1339,7 @@ pub fn calibrate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DVector;
 
     #[test]
     fn robust_weights_are_the_derivative_of_rho_over_e() {
@@ -1350,6 +1351,128 @@ mod tests {
                 let (w, _) = r.weight_rho(e);
                 assert!((w * e - psi).abs() < 1e-6, "{r:?} {e}: {} vs {psi}", w * e);
             }
+        }
+    }
+
+    /// The Schur-reduced normal equations against a dense solve built from central finite
+    /// differences of the residuals (independent of the analytic rows and of the reduction):
+    /// `S = (N⁻¹)_θθ⁻¹` and `S⁻¹ g = (N⁻¹ b)_θ` for the full normal matrix `N = JᵀWJ`, `b = −JᵀWv`.
+    #[test]
+    fn schur_reduction_matches_a_dense_finite_difference_solve() {
+        use crate::synthetic::{building_grid, Ground, Scene, SyntheticSurvey};
+        use alscal_sensitivity::design::NominalStrip;
+        let mut truth = SystemModel::default();
+        truth.errors[Param::BoresightRoll] = 0.1;
+        truth.errors[Param::RangeBias] = 0.05;
+        let base = NominalStrip {
+            flying_height: 300.0,
+            length: 200.0,
+            pulse_rate: 4000.0,
+            scan_rate: 20.0,
+            ..Default::default()
+        };
+        let s = SyntheticSurvey {
+            strips: vec![
+                NominalStrip { heading: 0.0, ..base },
+                NominalStrip {
+                    heading: 180.0,
+                    cross_offset: 60.0,
+                    ..base
+                },
+            ],
+            scene: Scene {
+                ground: Ground::Plane { ge: 0.02, gn: 0.0 },
+                buildings: building_grid(300.0, 50.0, 2),
+            },
+            truth,
+            range_noise: 0.01,
+            angle_noise: 0.0,
+            attitude_oscillation: (0.5, 0.3),
+            seed: 5,
+        };
+        let d = s.generate();
+        let system = SystemModel::default();
+        let survey = Survey::new(d.trajectory, d.measurements, d.strips, &system).unwrap();
+        let settings = Settings::default();
+        let mut points = Vec::new();
+        let mut set = patches_at(&survey, &system, &[], &settings, 5.0, None, &mut points);
+        set.patches.truncate(20);
+        assert_eq!(set.patches.len(), 20);
+        let planes = initial_planes(&set, &[]);
+        let unknowns = vec![
+            Unknown::single(Param::BoresightRoll),
+            Unknown::single(Param::RangeBias),
+            Unknown::single(Param::BoresightPitch),
+        ];
+        let ctx = Ctx {
+            survey: &survey,
+            set: &set,
+            sigma_p: 0.05,
+            robust: Robust::None,
+        };
+        let lin = linearize(&ctx, &system, &unknowns, &planes, 1.0);
+        let k = unknowns.len();
+        let nobs = set.patches.last().unwrap().end as usize;
+        let nu = k + 3 * planes.len();
+        let mut v0 = Vec::new();
+        residuals(&ctx, &system, &planes, &mut v0);
+        // Central differences: 1e-4 deg / 1e-4 m / 1e-6 rad / 1e-4 m steps; the residuals are
+        // affine in the range bias and nearly so in small rotations (truncation ~h²·ρ ≈ 1e-10 m).
+        let mut jac = DMatrix::<f64>::zeros(nobs, nu);
+        let (mut vp, mut vm) = (Vec::new(), Vec::new());
+        for (c, u) in unknowns.iter().enumerate() {
+            let h = 1e-4;
+            let (mut sp, mut sm) = (system.clone(), system.clone());
+            u.add(&mut sp.errors, h);
+            u.add(&mut sm.errors, -h);
+            residuals(&ctx, &sp, &planes, &mut vp);
+            residuals(&ctx, &sm, &planes, &mut vm);
+            for i in 0..nobs {
+                jac[(i, c)] = (vp[i] - vm[i]) / (2.0 * h);
+            }
+        }
+        for j in 0..planes.len() {
+            for q in 0..3 {
+                let h = if q < 2 { 1e-6 } else { 1e-4 };
+                let step = |x: f64| {
+                    let mut d = [0.0; 3];
+                    d[q] = x;
+                    let mut p = planes.clone();
+                    p[j] = planes[j].updated(d[0], d[1], d[2]);
+                    p
+                };
+                residuals(&ctx, &system, &step(h), &mut vp);
+                residuals(&ctx, &system, &step(-h), &mut vm);
+                for i in 0..nobs {
+                    jac[(i, k + 3 * j + q)] = (vp[i] - vm[i]) / (2.0 * h);
+                }
+            }
+        }
+        let w = 1.0 / (0.05 * 0.05);
+        let n = jac.transpose() * &jac * w;
+        let v = DVector::from_column_slice(&v0[..nobs]);
+        let b = -(jac.transpose() * v) * w;
+        let ninv = n.clone().try_inverse().expect("full rank");
+        let s_dense = ninv.view((0, 0), (k, k)).into_owned().try_inverse().unwrap();
+        let x_dense = &ninv * &b;
+        let s_schur = DMatrix::from_row_slice(k, k, &lin.s);
+        let sol = solve_system(&lin, &unknowns);
+        let x_schur = &sol.inverse * DVector::from_column_slice(&lin.g);
+        for i in 0..k {
+            for j in 0..k {
+                let scale = (s_dense[(i, i)] * s_dense[(j, j)]).abs().sqrt().max(1e-300);
+                let rel = (s_schur[(i, j)] - s_dense[(i, j)]).abs() / scale;
+                // Finite differences carry ~1e-7 relative error here (rounding of 6·10⁶ m ECEF
+                // coordinates over steps of 1e-4): 1e-4 relative is ample and still catches any
+                // sign, scale or reduction error.
+                assert!(rel < 1e-4, "S[{i},{j}] {} vs {}", s_schur[(i, j)], s_dense[(i, j)]);
+            }
+            // The step against its own standard deviation (the system is correlated, so relative
+            // errors of the steps are amplified; what matters is that they are far below σ).
+            let sigma = ninv[(i, i)].sqrt();
+            let dev = (x_schur[i] - x_dense[i]).abs() / sigma;
+            println!("δθ[{i}] {} vs {} (σ {sigma:.3e}, {dev:.2e} σ)", x_schur[i], x_dense[i]);
+            assert!(dev < 0.01, "δθ[{i}] {} vs {} (σ {sigma})", x_schur[i], x_dense[i]);
         }
     }
 
