@@ -124,6 +124,41 @@ fn calibrate_writes_estimates_system_and_report_and_reduces_the_discrepancies() 
     assert!(html.contains("<svg") && !html.contains("<script"));
     assert!(cal.join("calibrated.las").metadata().unwrap().len() > 1000);
 
+    // LAS input: observed.las (georeferenced by the simulator with the nominal system) inverted
+    // back to measurements with the nominal system; one file, strips from the point source id.
+    let cal_las = tmp.path().join("cal-las");
+    let out = alscal()
+        .args(["calibrate", "--quiet", "--trajectory"])
+        .arg(sim.join("trajectory.sbet"))
+        .arg("--las")
+        .arg(sim.join("observed.las"))
+        .arg("--system")
+        .arg(&nominal)
+        .args([
+            "--params",
+            "boresight,range_bias,scan_angle_offset,lever_arm_scanner.x,lever_arm_scanner.y",
+        ])
+        .arg("--output")
+        .arg(&cal_las)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(cal_las.join("calibration.json")).unwrap()).unwrap();
+    let roll_las = json["estimates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == "boresight.roll-scan_angle_offset")
+        .unwrap()["estimate"]
+        .as_f64()
+        .unwrap();
+    // The LAS coordinates are quantised to 1 mm: the same answer to far better than 0.002°.
+    assert!(
+        (roll_las - roll["estimate"].as_f64().unwrap()).abs() < 2e-4,
+        "{roll_las} vs {roll}"
+    );
+
     // Bad input: an unknown parameter, a bad control record; non-zero exit, no outputs.
     let bad = tmp.path().join("bad");
     let out = alscal()

@@ -31,9 +31,15 @@ pub struct CalibrateArgs {
     /// The strip column separates the flight lines; without it a gap of more than 2 s starts a new strip.
     #[arg(long, value_name = "FILE", required_unless_present = "las")]
     pub measurements: Option<PathBuf>,
-    /// LAS/LAZ strips instead of measurements (needs reverse georeferencing: not available in this build).
+    /// LAS/LAZ strips instead of measurements (GPS time needed): each point's range and scan angle
+    /// are recovered by inverting the model with --system (`alscal measurements`). With several
+    /// files each file is a strip; with one, the point source id separates the strips.
     #[arg(long, value_name = "FILES", num_args = 1.., conflicts_with = "measurements")]
     pub las: Vec<PathBuf>,
+    /// GPS week of the survey, when the LAS times (adjusted standard GPS time) and the trajectory
+    /// (seconds of the week) are on different scales (with --las).
+    #[arg(long, value_name = "N", requires = "las")]
+    pub gps_week: Option<u32>,
     /// System file (TOML): lever arms (m), mounting (deg), [errors] as the starting values.
     #[arg(long, value_name = "FILE")]
     pub system: PathBuf,
@@ -143,13 +149,35 @@ pub fn calibrate_and_write(
 
 /// Runs the command.
 pub fn run(a: CalibrateArgs) -> Result<()> {
+    // LAS input: recover the measurements of each file by reverse georeferencing with the
+    // system file (alscal measurements), into DIR/las-measurements/, then calibrate those.
+    let mut recovered = None;
     if !a.las.is_empty() {
-        bail!(
-            "--las: calibrating from LAS strips needs the reverse georeferencing of the real-data work, \
-             which is not in this build; convert the strips to measurements (time,range,scan_angle,strip) and use --measurements"
-        );
+        let dir = a.output.join("las-measurements");
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut all: (Vec<Measurement>, Vec<u16>) = (Vec::new(), Vec::new());
+        for (k, las) in a.las.iter().enumerate() {
+            let out = dir.join(format!("strip{k}.alsm"));
+            crate::commands::measurements::run(crate::commands::measurements::MeasurementsArgs {
+                las: las.clone(),
+                trajectory: a.trajectory.clone(),
+                system: a.system.clone(),
+                output: out.clone(),
+                gps_week: a.gps_week,
+                quiet: true,
+            })
+            .with_context(|| format!("recovering measurements from {}", las.display()))?;
+            let (ms, strips) = read_measurements(&out)?;
+            all.0.extend(ms);
+            if a.las.len() > 1 {
+                all.1.extend(std::iter::repeat_n(k as u16, strips.len()));
+            } else {
+                all.1.extend(strips);
+            }
+        }
+        recovered = Some(all);
     }
-    let mpath = a.measurements.as_ref().expect("clap: measurements or las");
+    let mpath = a.measurements.clone().unwrap_or_default();
     if let Some(r) = a.patch_radius {
         if !(r.is_finite() && r > 0.0) {
             bail!("--patch-radius {r}: must be a positive number of metres");
@@ -160,7 +188,10 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     }
     let trajectory = read_trajectory(&a.trajectory).with_context(|| format!("reading {}", a.trajectory.display()))?;
     let system = read_system(&a.system).with_context(|| format!("reading {}", a.system.display()))?;
-    let (ms, strips) = read_measurements(mpath)?;
+    let (ms, strips) = match recovered {
+        Some(r) => r,
+        None => read_measurements(&mpath)?,
+    };
     if !a.quiet {
         eprintln!("calibrate: {} measurements in {} strip(s)", ms.len(), {
             let mut s = strips.clone();
@@ -188,7 +219,15 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     settings.patches.planarity = a.planarity;
     let (cal, before, after) = calibrate_and_write(&survey, &system, &a.params, &control, &settings, &a.output)?;
     if let Some(out) = &a.las_out {
-        let reader = MeasurementReader::open(mpath)?;
+        if a.las.len() > 1 {
+            bail!("--las-out with several --las files: re-georeference each strip's DIR/las-measurements/strip<k>.alsm with alscal georef");
+        }
+        let source = if a.las.is_empty() {
+            mpath.clone()
+        } else {
+            a.output.join("las-measurements").join("strip0.alsm")
+        };
+        let reader = MeasurementReader::open(&source)?;
         crate::pipeline::georeference(&trajectory, &cal.system, reader, out, CrsRequest::Utm(None), a.quiet)?;
     }
     print_summary(&cal, &before, &after, &a.output);
