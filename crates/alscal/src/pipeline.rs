@@ -37,7 +37,36 @@ enum Sink {
         columns: Columns,
         text: Vec<String>,
     },
-    Las(LasWriter, Vec<LasPoint>),
+    /// LAS/LAZ: a writer thread encodes and writes chunk k while chunk k + 1 is computed.
+    Las(LasThread),
+}
+
+/// The LAS writer thread and its queue.
+struct LasThread {
+    tx: Option<std::sync::mpsc::SyncSender<Vec<LasPoint>>>,
+    writer: Option<std::thread::JoinHandle<Result<LasWriter>>>,
+}
+
+impl LasThread {
+    /// Closes the queue and takes the thread's result.
+    fn join(&mut self) -> Result<Option<LasWriter>> {
+        drop(self.tx.take());
+        match self.writer.take() {
+            Some(h) => h
+                .join()
+                .map_err(|_| anyhow::anyhow!("the LAS writer thread panicked"))?
+                .map(Some),
+            None => Ok(None),
+        }
+    }
+}
+
+impl Drop for LasThread {
+    /// On an early return the writer thread is joined, so that its unfinished temporary file is
+    /// removed before the process exits (nothing half-written is left behind).
+    fn drop(&mut self) {
+        let _ = self.join();
+    }
 }
 
 /// LAS coordinates of a point: as [`Crs::coordinates`], except that a geographic LAS stores
@@ -147,7 +176,20 @@ pub fn georeference(
                         text: Vec::new(),
                     }
                 }
-                _ => Sink::Las(LasWriter::create(output, crs)?, Vec::with_capacity(CHUNK)),
+                _ => {
+                    let mut w = LasWriter::create(output, crs)?;
+                    let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<LasPoint>>(1);
+                    let writer = std::thread::spawn(move || -> Result<LasWriter> {
+                        for buf in rx.iter() {
+                            w.write(&buf)?;
+                        }
+                        Ok(w)
+                    });
+                    Sink::Las(LasThread {
+                        tx: Some(tx),
+                        writer: Some(writer),
+                    })
+                }
             });
         }
         match sink.as_mut().expect("created above") {
@@ -180,7 +222,8 @@ pub fn georeference(
                         .with_context(|| output.display().to_string())?;
                 }
             }
-            Sink::Las(w, buf) => {
+            Sink::Las(las) => {
+                let mut buf = Vec::with_capacity(n);
                 records[..n]
                     .par_iter()
                     .zip(points[..n].par_iter())
@@ -192,8 +235,13 @@ pub fn georeference(
                         return_number: r.return_number,
                         point_source_id: r.strip,
                     })
-                    .collect_into_vec(buf);
-                w.write(buf)?;
+                    .collect_into_vec(&mut buf);
+                let sent = las.tx.as_ref().map(|t| t.send(buf).is_ok()).unwrap_or(false);
+                if !sent {
+                    // The writer stopped on an error: report it.
+                    las.join()?;
+                    bail!("{}: the LAS writer stopped", output.display());
+                }
             }
         }
         done += n as u64;
@@ -210,8 +258,10 @@ pub fn georeference(
             drop(out);
             file.commit()?;
         }
-        Some(Sink::Las(w, _)) => {
-            w.finish()?;
+        Some(Sink::Las(mut las)) => {
+            if let Some(w) = las.join()? {
+                w.finish()?;
+            }
         }
         None => match kind {
             "csv" => {

@@ -239,3 +239,35 @@ fn missing_input_file() {
     let o = c.georef("nope.csv", "meas.csv", "system.toml", &c.path("o.csv"), &[]);
     assert_eq!(String::from_utf8_lossy(&o.stderr).matches("No such file").count(), 1);
 }
+
+#[test]
+fn failure_mid_stream_leaves_no_las_behind() {
+    // The LAS writer runs on its own thread: an error in a later chunk must still remove its
+    // temporary file. 300 000 good pulses (more than one chunk), then one outside the trajectory.
+    let c = Case::new();
+    let mut text = String::from("time,range,scan_angle\n");
+    for i in 0..300_000 {
+        text.push_str(&format!(
+            "{},1000,{}\n",
+            100.0 + i as f64 * 6e-6,
+            (i % 60) as f64 - 30.0
+        ));
+    }
+    text.push_str("150.0,1000,0\n");
+    c.write("long.csv", &text);
+    let out = c.path("out.las");
+    let o = c.georef("traj.csv", "long.csv", "system.toml", &out, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("record 300001") && err.contains("outside the trajectory"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let left: Vec<_> = std::fs::read_dir(c.dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+}

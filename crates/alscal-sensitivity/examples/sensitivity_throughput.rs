@@ -2,7 +2,7 @@
 //! statistics) in points per second of wall time on all cores, and in points per CPU-second
 //! (from /proc/self/stat on Linux), which stays meaningful on a machine shared with other work.
 //!
-//! `cargo run --release -p alscal-sensitivity --example throughput [POINTS]` (default 1 million;
+//! `cargo run --release -p alscal-sensitivity --example sensitivity_throughput [POINTS]` (default 1 million;
 //! the figure is for 10 million).
 use alscal_model::prelude::*;
 use alscal_sensitivity::analysis::SensitivityAnalysis;

@@ -1,6 +1,6 @@
 //! Prints the propagation throughput (points per second, wall clock) and the CPU time per point
 //! (from /proc/self/stat, so it can be read on a shared machine): `cargo run --release -p alscal-tpu
-//! --example throughput`. The same workload as the criterion bench (benches/tpu.rs).
+//! --example tpu_throughput`. The same workload as the criterion bench (benches/tpu.rs).
 use alscal_model::prelude::*;
 use alscal_tpu::calibration::CalibrationCovariance;
 use alscal_tpu::model::Footprint;
