@@ -33,10 +33,10 @@ pub fn read_control(path: &Path, crs: &str, frame: &LocalFrame) -> Result<Vec<Co
             let g = ecef_to_geodetic(&Vector::<Ecef>::from_raw(frame.origin));
             Some(UtmZone::from_lon_lat(g.lon.to_degrees(), g.lat.to_degrees()))
         }
-        CrsRequest::Geodetic => {
+        CrsRequest::Geodetic | CrsRequest::Epsg(_) => {
             return Err(bad(
                 0,
-                "control coordinates must be metres: use ecef or utm[:<zone><n|s>]".into(),
+                "control coordinates must be WGS 84 metres: use ecef or utm[:<zone><n|s>]".into(),
             ))
         }
     };

@@ -271,3 +271,37 @@ fn failure_mid_stream_leaves_no_las_behind() {
         .collect();
     assert!(left.is_empty(), "temporary files left: {left:?}");
 }
+
+#[test]
+fn projected_epsg_output_through_the_projection_database() {
+    // NAD83 / UTM 11N (EPSG:26911) goes through proj4rs; WGS 84 / UTM 11N through alscal's own
+    // Krüger series. NAD83 is realised here with a zero datum shift and GRS80 differs from WGS84 by
+    // 0.1 mm in the semi-minor axis: the two must agree to 1 mm.
+    let c = Case::new();
+    let read = |name: &str| -> Vec<Vec<f64>> {
+        let text = std::fs::read_to_string(c.path(name)).unwrap();
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    for (crs, name) in [("EPSG:26911", "nad83.csv"), ("utm:11n", "wgs84.csv")] {
+        let o = c.georef("traj.csv", "meas.csv", "system.toml", &c.path(name), &["--crs", crs]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let header = std::fs::read_to_string(c.path("nad83.csv")).unwrap();
+    assert!(header.starts_with("time,easting,northing,height"));
+    for (a, b) in read("nad83.csv").iter().zip(read("wgs84.csv")) {
+        assert!((a[1] - b[1]).abs() < 1e-3 && (a[2] - b[2]).abs() < 1e-3, "{a:?} {b:?}");
+        assert!((a[3] - b[3]).abs() < 1e-9);
+    }
+    let o = c.georef(
+        "traj.csv",
+        "meas.csv",
+        "system.toml",
+        &c.path("x.csv"),
+        &["--crs", "EPSG:999999"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unsupported EPSG code 999999"));
+}

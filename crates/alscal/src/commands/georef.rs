@@ -27,7 +27,8 @@ pub struct GeorefArgs {
     #[arg(long, value_name = "FILE")]
     pub output: PathBuf,
     /// Output coordinate system: ecef (metres), geodetic (lat, lon in degrees, ellipsoidal height),
-    /// utm (zone of the first point), utm:<zone><n|s>, or EPSG:<code> (4978, 4979, 4326, 326zz, 327zz).
+    /// utm (zone of the first point), utm:<zone><n|s>, or EPSG:<code> (4978, 4979, 4326, 326zz, 327zz,
+    /// or a projected code of the projection database, in its own linear unit).
     /// Default: ecef for CSV, utm for LAS/LAZ.
     #[arg(long, value_name = "CRS")]
     pub crs: Option<String>,
