@@ -69,6 +69,14 @@ impl Drop for LasThread {
     }
 }
 
+/// Why a point has no coordinates in `crs`.
+fn unprojectable(crs: &Crs) -> String {
+    format!(
+        "the point lies outside the domain of the output CRS EPSG:{}",
+        crs.epsg()
+    )
+}
+
 /// LAS coordinates of a point: as [`Crs::coordinates`], except that a geographic LAS stores
 /// longitude as x and latitude as y (ASPRS LAS 1.4, and what laspy and PDAL expect).
 #[inline]
@@ -202,6 +210,12 @@ pub fn georeference(
                         let mut s = String::with_capacity(recs.len() * 64);
                         for (r, p) in recs.iter().zip(pts) {
                             let c = crs.coordinates(&Vector::from_array(*p));
+                            if !c.iter().all(|v| v.is_finite()) {
+                                // Outside the projection's domain: marked here, reported below.
+                                s.clear();
+                                s.push('\0');
+                                return s;
+                            }
                             let _ = write!(s, "{},{},{},{}", r.time, c[0], c[1], c[2]);
                             if columns.intensity {
                                 let _ = write!(s, ",{}", r.intensity);
@@ -217,6 +231,16 @@ pub fn georeference(
                         s
                     })
                     .collect_into_vec(text);
+                if let Some(k) = text.iter().position(|t| t.starts_with('\0')) {
+                    let first = base as usize + k * TASK;
+                    let at = (first..(first + TASK).min(base as usize + n))
+                        .find(|&i| {
+                            let c = crs.coordinates(&Vector::from_array(points[i - base as usize]));
+                            !c.iter().all(|v| v.is_finite())
+                        })
+                        .unwrap_or(first);
+                    bail!("{}: record {}: {}", input.display(), at + 1, unprojectable(&crs));
+                }
                 for s in text.iter() {
                     out.write_all(s.as_bytes())
                         .with_context(|| output.display().to_string())?;
@@ -236,6 +260,14 @@ pub fn georeference(
                         point_source_id: r.strip,
                     })
                     .collect_into_vec(&mut buf);
+                if let Some(i) = buf.par_iter().position_first(|p| !p.xyz.iter().all(|v| v.is_finite())) {
+                    bail!(
+                        "{}: record {}: {}",
+                        input.display(),
+                        base + i as u64 + 1,
+                        unprojectable(&crs)
+                    );
+                }
                 let sent = las.tx.as_ref().map(|t| t.send(buf).is_ok()).unwrap_or(false);
                 if !sent {
                     // The writer stopped on an error: report it.
