@@ -67,6 +67,25 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<()> {
     f.commit()
 }
 
+/// Writes headerless records of `N` little-endian `f64` (SBET, SMRMSG) atomically.
+pub fn write_f64_records<const N: usize>(
+    path: impl AsRef<Path>,
+    records: impl IntoIterator<Item = [f64; N]>,
+) -> Result<()> {
+    let mut f = AtomicFile::create(path)?;
+    let p = f.path().to_path_buf();
+    {
+        let mut w = f.writer();
+        for r in records {
+            for v in r {
+                w.write_all(&v.to_le_bytes()).map_err(|e| FormatError::io(&p, e))?;
+            }
+        }
+        w.flush().map_err(|e| FormatError::io(&p, e))?;
+    }
+    f.commit()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

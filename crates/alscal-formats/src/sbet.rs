@@ -5,11 +5,9 @@
 //! heading, wander angle (rad), body acceleration x/y/z (m/s²), body angular rate x/y/z
 //! (rad/s). The true heading is `platform heading − wander angle`.
 
-use crate::atomic::AtomicFile;
 use crate::error::{FormatError, Result};
 use alscal_model::geodesy::wrap_pi;
 use alscal_model::trajectory::TrajectorySample;
-use std::io::Write;
 use std::path::Path;
 
 /// Bytes per SBET record.
@@ -192,16 +190,5 @@ pub fn read_sbet(path: impl AsRef<Path>) -> Result<Vec<SbetRecord>> {
 
 /// Writes an SBET file atomically.
 pub fn write_sbet(path: impl AsRef<Path>, records: &[SbetRecord]) -> Result<()> {
-    let mut f = AtomicFile::create(path)?;
-    let p = f.path().to_path_buf();
-    {
-        let mut w = f.writer();
-        for r in records {
-            for v in r.fields() {
-                w.write_all(&v.to_le_bytes()).map_err(|e| FormatError::io(&p, e))?;
-            }
-        }
-        w.flush().map_err(|e| FormatError::io(&p, e))?;
-    }
-    f.commit()
+    crate::atomic::write_f64_records(path, records.iter().map(|r| r.fields()))
 }

@@ -23,9 +23,7 @@
 //! the 1–200 Hz spacing of these files); a time outside the file is an error, never an
 //! extrapolation.
 
-use crate::atomic::AtomicFile;
 use crate::error::{FormatError, Result};
-use std::io::Write;
 use std::path::Path;
 
 /// Bytes per SMRMSG record.
@@ -135,18 +133,7 @@ pub fn read_smrmsg(path: impl AsRef<Path>) -> Result<Vec<AccuracyRecord>> {
 
 /// Writes an SMRMSG file atomically (attitude RMS converted back to arc minutes).
 pub fn write_smrmsg(path: impl AsRef<Path>, records: &[AccuracyRecord]) -> Result<()> {
-    let mut f = AtomicFile::create(path)?;
-    let p = f.path().to_path_buf();
-    {
-        let mut w = f.writer();
-        for r in records {
-            for v in r.fields() {
-                w.write_all(&v.to_le_bytes()).map_err(|e| FormatError::io(&p, e))?;
-            }
-        }
-        w.flush().map_err(|e| FormatError::io(&p, e))?;
-    }
-    f.commit()
+    crate::atomic::write_f64_records(path, records.iter().map(|r| r.fields()))
 }
 
 /// A per-epoch accuracy series, interpolated in time.
