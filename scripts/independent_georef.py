@@ -53,16 +53,23 @@ for case in range(40):
         for k, v in E.items(): f.write(f"{k} = {v!r}\n")
         for k, v in V.items(): f.write(f"{k} = {v!r}\n")
     meas = []
+    # Every other case is a conical (Palmer) scanner: each pulse has an along-track angle beta
+    # (degrees, the beam rotated about the scanner y axis), written as the along_angle column.
+    conical = case % 2 == 1
     for i in range(50):
         t = t0 + dt * rng.uniform(0.01, n_ep - 1.01)
-        meas.append((t, rng.uniform(50, 6000), rng.uniform(-75, 75)))
+        meas.append((t, rng.uniform(50, 6000), rng.uniform(-75, 75), rng.uniform(-25, 25) if conical else 0.0))
     with open(f"{d}/meas.csv", "w") as f:
-        f.write("time,range,scan_angle\n")
-        for m in meas: f.write(",".join(repr(v) for v in m) + "\n")
+        if conical:
+            f.write("time,range,scan_angle,along_angle\n")
+            for m in meas: f.write(",".join(repr(v) for v in m) + "\n")
+        else:
+            f.write("time,range,scan_angle\n")
+            for m in meas: f.write(",".join(repr(v) for v in m[:3]) + "\n")
     subprocess.run([exe, "georef", "--trajectory", f"{d}/traj.csv", "--measurements", f"{d}/meas.csv",
                     "--system", f"{d}/sys.toml", "--output", f"{d}/out.csv", "--quiet"], check=True)
     out = np.genfromtxt(f"{d}/out.csv", delimiter=",", names=True)
-    for (t, rho, alpha), row in zip(meas, out):
+    for (t, rho, alpha, beta), row in zip(meas, out):
         tq = t + E["time_offset"]
         k = min(int((tq - t0) // dt), n_ep - 2)
         a, b = epochs[k], epochs[k + 1]
@@ -76,7 +83,8 @@ for case in range(40):
         R_GW = ned_to_ecef(lat, lon)
         rs = rho * (1 + E["range_scale_ppm"] * 1e-6) + E["range_bias"]
         al = math.radians(alpha * (1 + E["scan_angle_scale_ppm"] * 1e-6) + E["scan_angle_offset"])
-        dvec = Ry(math.radians(E["scan_plane_tilt"])) @ np.array([0, math.sin(al), math.cos(al)])
+        # The tilt and the pulse's along-track angle as two rotations about y (MODEL.md section 4).
+        dvec = Ry(math.radians(E["scan_plane_tilt"])) @ Ry(math.radians(beta)) @ np.array([0, math.sin(al), math.cos(al)])
         R_LN = rpy(*V["boresight"]) @ rpy(*mount)
         dR_NG = rpy(*V["ins_attitude"])
         a_L = np.array(aL) + np.array(V["lever_arm_scanner"])

@@ -448,7 +448,7 @@ fn linearize_clustered(
                     ) else {
                         continue;
                     };
-                    let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle);
+                    let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle, m.along_angle);
                     let x = frame.to_local(&pj.point);
                     let d = x - pl.c;
                     let v = pl.n.dot(&d) - pl.s;

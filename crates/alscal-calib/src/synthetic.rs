@@ -335,14 +335,15 @@ impl SyntheticSurvey {
                     let pose = trajectory
                         .interpolate_hinted(t + geo.time_offset, &mut hint)
                         .expect("inside");
-                    let a = frame.to_local(&geo.point_at_pose(&pose, 0.0, alpha));
-                    let u = frame.to_local(&geo.point_at_pose(&pose, 1.0, alpha)) - a;
+                    let a = frame.to_local(&geo.point_at_pose(&pose, 0.0, alpha, 0.0));
+                    let u = frame.to_local(&geo.point_at_pose(&pose, 1.0, alpha, 0.0)) - a;
                     match self.scene.cast(&a, &u, &index, &mut near) {
                         Some(rho) => {
                             ms.push(Measurement {
                                 time: t,
                                 range: rho + rn.sample(&mut rng),
                                 scan_angle: alpha + an.sample(&mut rng),
+                                along_angle: 0.0,
                             });
                             ss.push(k);
                         }

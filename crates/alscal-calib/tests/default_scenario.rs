@@ -35,6 +35,7 @@ fn default_scenario_with_issue_6_errors_is_calibrated_from_the_strips() {
             time: r.time,
             range: r.range,
             scan_angle: r.scan_angle,
+            along_angle: 0.0,
         })
         .collect();
     let strips: Vec<u16> = records.iter().map(|r| r.strip).collect();

@@ -1,17 +1,24 @@
-//! Laser measurements: CSV `time,range,scan_angle[,intensity,return_number,strip]`
-//! (s, m, deg) and the binary `.alsm` format for large inputs.
+//! Laser measurements: CSV `time,range,scan_angle[,intensity,return_number,strip,along_angle]`
+//! (s, m, deg, …, deg) and the binary `.alsm` format for large inputs.
 //!
-//! # The `.alsm` binary format (version 1)
+//! `along_angle` is the beam's along-track angle `β` (degrees, positive forward; see
+//! [`alscal_model::georef`]): absent, it is zero, as for every scanner whose beam stays in the scan
+//! plane. A conical (Palmer) scanner, or measurements recovered from points that lie off the scan
+//! plane, carry it.
 //!
-//! Little-endian throughout. A 64-byte header, then fixed 32-byte records:
+//! # The `.alsm` binary format (versions 1 and 2)
+//!
+//! Little-endian throughout. A 64-byte header, then fixed 32-byte records (version 1) or 40-byte
+//! records (version 2, written only when the along-track angle is present: the first 32 bytes as in
+//! version 1, then `f64` along-track angle in degrees at offset 32):
 //!
 //! | offset | type | header field |
 //! |---|---|---|
 //! | 0 | `[u8; 8]` | magic `ALSMEAS1` |
-//! | 8 | `u32` | version = 1 |
+//! | 8 | `u32` | version = 1 or 2 |
 //! | 12 | `u32` | header size = 64 |
-//! | 16 | `u32` | record size = 32 |
-//! | 20 | `u32` | columns present: bit 0 intensity, bit 1 return_number, bit 2 strip |
+//! | 16 | `u32` | record size = 32 (version 1) or 40 (version 2) |
+//! | 20 | `u32` | columns present: bit 0 intensity, bit 1 return_number, bit 2 strip, bit 3 along_angle |
 //! | 24 | `u64` | number of records |
 //! | 32 | `[u8; 32]` | reserved, zero |
 //!
@@ -25,10 +32,12 @@
 //! | 27 | `u8` | reserved |
 //! | 28 | `u16` | strip (written as LAS point source id) |
 //! | 30 | `u16` | reserved |
+//! | 32 | `f64` | along-track angle, degrees (version 2 only) |
 //!
 //! In Python: `np.fromfile(path, dtype=np.dtype([("time", "<f8"), ("range", "<f8"),
 //! ("scan_angle", "<f8"), ("intensity", "<u2"), ("return_number", "u1"), ("_r0", "u1"),
-//! ("strip", "<u2"), ("_r1", "<u2")]), offset=64)`.
+//! ("strip", "<u2"), ("_r1", "<u2")]), offset=64)` for version 1; append `("along_angle", "<f8")`
+//! for version 2.
 
 use crate::atomic::AtomicFile;
 use crate::csvutil::{csv_error, field_f64, field_uint, find_columns, find_optional};
@@ -41,8 +50,10 @@ use std::path::{Path, PathBuf};
 pub const ALSM_MAGIC: &[u8; 8] = b"ALSMEAS1";
 /// Header length of the binary format.
 pub const ALSM_HEADER_LEN: usize = 64;
-/// Record length of the binary format.
+/// Record length of the binary format, version 1.
 pub const ALSM_RECORD_LEN: usize = 32;
+/// Record length of the binary format, version 2 (with the along-track angle).
+pub const ALSM_RECORD_LEN_V2: usize = 40;
 
 /// One measurement with the attributes carried through to the output.
 #[derive(Copy, Clone, Debug, PartialEq, Default)]
@@ -59,6 +70,8 @@ pub struct MeasurementRecord {
     pub return_number: u8,
     /// Strip / flight line (0 if absent).
     pub strip: u16,
+    /// Along-track angle `β`, degrees (positive forward; 0 if absent: the beam in the scan plane).
+    pub along_angle_deg: f64,
 }
 
 impl MeasurementRecord {
@@ -69,6 +82,7 @@ impl MeasurementRecord {
             time: self.time,
             range: self.range,
             scan_angle: self.scan_angle_deg.to_radians(),
+            along_angle: self.along_angle_deg.to_radians(),
         }
     }
 }
@@ -82,6 +96,8 @@ pub struct Columns {
     pub return_number: bool,
     /// `strip`.
     pub strip: bool,
+    /// `along_angle` (a `.alsm` file with it is version 2).
+    pub along_angle: bool,
 }
 
 impl Columns {
@@ -90,15 +106,35 @@ impl Columns {
         intensity: true,
         return_number: true,
         strip: true,
+        along_angle: true,
+    };
+    /// The attribute columns (intensity, return number, strip) without the along-track angle: a
+    /// planar scanner's measurements.
+    pub const ATTRIBUTES: Columns = Columns {
+        intensity: true,
+        return_number: true,
+        strip: true,
+        along_angle: false,
     };
     fn bits(self) -> u32 {
-        self.intensity as u32 | (self.return_number as u32) << 1 | (self.strip as u32) << 2
+        self.intensity as u32
+            | (self.return_number as u32) << 1
+            | (self.strip as u32) << 2
+            | (self.along_angle as u32) << 3
     }
     fn from_bits(b: u32) -> Self {
         Columns {
             intensity: b & 1 != 0,
             return_number: b & 2 != 0,
             strip: b & 4 != 0,
+            along_angle: b & 8 != 0,
+        }
+    }
+    fn record_len(self) -> usize {
+        if self.along_angle {
+            ALSM_RECORD_LEN_V2
+        } else {
+            ALSM_RECORD_LEN
         }
     }
     /// Names of the present optional columns, in file order.
@@ -112,6 +148,9 @@ impl Columns {
         }
         if self.strip {
             v.push("strip");
+        }
+        if self.along_angle {
+            v.push("along_angle");
         }
         v
     }
@@ -128,12 +167,13 @@ enum Source {
     Csv {
         rdr: Box<csv::Reader<BufReader<std::fs::File>>>,
         cols: [usize; 3],
-        opt: [Option<usize>; 3],
+        opt: [Option<usize>; 4],
         rec: csv::StringRecord,
     },
     Binary {
         rdr: BufReader<std::fs::File>,
         remaining: u64,
+        record_len: usize,
         buf: Vec<u8>,
     },
 }
@@ -173,14 +213,28 @@ impl MeasurementReader {
             }
             let u32_at = |i: usize| u32::from_le_bytes(h[i..i + 4].try_into().expect("4 bytes"));
             let (version, hlen, rlen) = (u32_at(8), u32_at(12), u32_at(16));
-            if version != 1 || hlen as usize != ALSM_HEADER_LEN || rlen as usize != ALSM_RECORD_LEN {
+            let columns = Columns::from_bits(u32_at(20));
+            let layout_ok = hlen as usize == ALSM_HEADER_LEN
+                && match version {
+                    1 => rlen as usize == ALSM_RECORD_LEN && !columns.along_angle,
+                    2 => rlen as usize == ALSM_RECORD_LEN_V2 && columns.along_angle,
+                    _ => false,
+                };
+            if !layout_ok {
                 return Err(FormatError::invalid(
                     &path,
-                    format!("unsupported .alsm layout (version {version}, header {hlen}, record {rlen} bytes)"),
+                    format!(
+                        "unsupported .alsm layout (version {version}, header {hlen}, record {rlen} bytes, \
+                         along_angle {})",
+                        if columns.along_angle { "present" } else { "absent" }
+                    ),
                 ));
             }
             let count = u64::from_le_bytes(h[24..32].try_into().expect("8 bytes"));
-            let expected = ALSM_HEADER_LEN as u64 + count * ALSM_RECORD_LEN as u64;
+            let expected = count
+                .checked_mul(rlen as u64)
+                .and_then(|b| b.checked_add(ALSM_HEADER_LEN as u64))
+                .unwrap_or(u64::MAX);
             if len != expected {
                 return Err(FormatError::invalid(
                     &path,
@@ -188,10 +242,11 @@ impl MeasurementReader {
                 ));
             }
             return Ok(Self {
-                columns: Columns::from_bits(u32_at(20)),
+                columns,
                 source: Source::Binary {
                     rdr,
                     remaining: count,
+                    record_len: rlen as usize,
                     buf: Vec::new(),
                 },
                 path,
@@ -208,11 +263,13 @@ impl MeasurementReader {
             find_optional(&header, "intensity"),
             find_optional(&header, "return_number"),
             find_optional(&header, "strip"),
+            find_optional(&header, "along_angle"),
         ];
         let columns = Columns {
             intensity: opt[0].is_some(),
             return_number: opt[1].is_some(),
             strip: opt[2].is_some(),
+            along_angle: opt[3].is_some(),
         };
         Ok(Self {
             source: Source::Csv {
@@ -249,11 +306,16 @@ impl MeasurementReader {
     pub fn next_chunk(&mut self, out: &mut Vec<MeasurementRecord>, max: usize) -> Result<usize> {
         out.clear();
         match &mut self.source {
-            Source::Binary { rdr, remaining, buf } => {
+            Source::Binary {
+                rdr,
+                remaining,
+                record_len,
+                buf,
+            } => {
                 let n = (*remaining).min(max as u64) as usize;
-                buf.resize(n * ALSM_RECORD_LEN, 0);
+                buf.resize(n * *record_len, 0);
                 rdr.read_exact(buf).map_err(|e| FormatError::io(&self.path, e))?;
-                for (i, b) in buf.chunks_exact(ALSM_RECORD_LEN).enumerate() {
+                for (i, b) in buf.chunks_exact(*record_len).enumerate() {
                     let f = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().expect("8 bytes"));
                     let r = MeasurementRecord {
                         time: f(0),
@@ -262,9 +324,15 @@ impl MeasurementReader {
                         intensity: u16::from_le_bytes([b[24], b[25]]),
                         return_number: b[26],
                         strip: u16::from_le_bytes([b[28], b[29]]),
+                        along_angle_deg: if b.len() >= ALSM_RECORD_LEN_V2 { f(32) } else { 0.0 },
                     };
                     let record = self.read + i as u64 + 1;
-                    for (name, v) in [("time", r.time), ("range", r.range), ("scan_angle", r.scan_angle_deg)] {
+                    for (name, v) in [
+                        ("time", r.time),
+                        ("range", r.range),
+                        ("scan_angle", r.scan_angle_deg),
+                        ("along_angle", r.along_angle_deg),
+                    ] {
                         if !v.is_finite() {
                             return Err(FormatError::record(
                                 &self.path,
@@ -302,6 +370,9 @@ impl MeasurementReader {
                     }
                     if let Some(c) = opt[2] {
                         r.strip = field_uint(p, rec, record, c, "strip", u16::MAX as u64)? as u16;
+                    }
+                    if let Some(c) = opt[3] {
+                        r.along_angle_deg = field_f64(p, rec, record, c, "along_angle")?;
                     }
                     out.push(r);
                     self.read = record;
@@ -393,14 +464,15 @@ impl MeasurementWriter {
         let io = |e| FormatError::io(path, e);
         for (i, r) in records.iter().enumerate() {
             if self.binary {
-                let mut b = [0u8; ALSM_RECORD_LEN];
+                let mut b = [0u8; ALSM_RECORD_LEN_V2];
                 b[0..8].copy_from_slice(&r.time.to_le_bytes());
                 b[8..16].copy_from_slice(&r.range.to_le_bytes());
                 b[16..24].copy_from_slice(&r.scan_angle_deg.to_le_bytes());
                 b[24..26].copy_from_slice(&r.intensity.to_le_bytes());
                 b[26] = r.return_number;
                 b[28..30].copy_from_slice(&r.strip.to_le_bytes());
-                self.out.write_all(&b).map_err(io)?;
+                b[32..40].copy_from_slice(&r.along_angle_deg.to_le_bytes());
+                self.out.write_all(&b[..self.columns.record_len()]).map_err(io)?;
             } else {
                 write!(self.out, "{},{},{}", r.time, r.range, r.scan_angle_deg).map_err(io)?;
                 if self.columns.intensity {
@@ -411,6 +483,9 @@ impl MeasurementWriter {
                 }
                 if self.columns.strip {
                     write!(self.out, ",{}", r.strip).map_err(io)?;
+                }
+                if self.columns.along_angle {
+                    write!(self.out, ",{}", r.along_angle_deg).map_err(io)?;
                 }
                 if k > 0 {
                     for v in &extra[i * k..(i + 1) * k] {
@@ -434,9 +509,10 @@ impl MeasurementWriter {
             f.seek(SeekFrom::Start(0)).map_err(io)?;
             let mut h = [0u8; ALSM_HEADER_LEN];
             h[0..8].copy_from_slice(ALSM_MAGIC);
-            h[8..12].copy_from_slice(&1u32.to_le_bytes());
+            let version: u32 = if self.columns.along_angle { 2 } else { 1 };
+            h[8..12].copy_from_slice(&version.to_le_bytes());
             h[12..16].copy_from_slice(&(ALSM_HEADER_LEN as u32).to_le_bytes());
-            h[16..20].copy_from_slice(&(ALSM_RECORD_LEN as u32).to_le_bytes());
+            h[16..20].copy_from_slice(&(self.columns.record_len() as u32).to_le_bytes());
             h[20..24].copy_from_slice(&self.columns.bits().to_le_bytes());
             h[24..32].copy_from_slice(&self.count.to_le_bytes());
             f.write_all(&h).map_err(io)?;
@@ -460,6 +536,7 @@ mod tests {
                 intensity: i as u16,
                 return_number: (i % 4) as u8 + 1,
                 strip: (i / 300) as u16,
+                along_angle_deg: 0.0,
             })
             .collect()
     }
@@ -467,22 +544,59 @@ mod tests {
     #[test]
     fn round_trip_csv_and_binary() {
         let dir = tempfile::tempdir().unwrap();
-        for name in ["m.csv", "m.alsm"] {
-            let path = dir.path().join(name);
-            let mut w = MeasurementWriter::create(&path, Columns::ALL).unwrap();
-            w.write(&records()[..400]).unwrap();
-            w.write(&records()[400..]).unwrap();
-            assert_eq!(w.finish().unwrap(), 1000);
-            let mut r = MeasurementReader::open(&path).unwrap();
-            assert_eq!(r.columns(), Columns::ALL);
-            let mut all = Vec::new();
-            let mut chunk = Vec::new();
-            while r.next_chunk(&mut chunk, 333).unwrap() > 0 {
-                all.extend_from_slice(&chunk);
+        // A conical scanner's records (along-track angle present: .alsm version 2) and a planar
+        // scanner's (absent: version 1, the 32-byte records older readers know).
+        let conical: Vec<_> = records()
+            .into_iter()
+            .enumerate()
+            .map(|(i, r)| MeasurementRecord {
+                along_angle_deg: 20.0 * (i as f64 * 0.01).cos(),
+                ..r
+            })
+            .collect();
+        for (columns, expected, record_len) in [
+            (Columns::ALL, conical, ALSM_RECORD_LEN_V2),
+            (Columns::ATTRIBUTES, records(), ALSM_RECORD_LEN),
+        ] {
+            for name in ["m.csv", "m.alsm"] {
+                let path = dir.path().join(name);
+                let mut w = MeasurementWriter::create(&path, columns).unwrap();
+                w.write(&expected[..400]).unwrap();
+                w.write(&expected[400..]).unwrap();
+                assert_eq!(w.finish().unwrap(), 1000);
+                if name.ends_with(".alsm") {
+                    let len = std::fs::metadata(&path).unwrap().len() as usize;
+                    assert_eq!(len, ALSM_HEADER_LEN + 1000 * record_len);
+                }
+                let mut r = MeasurementReader::open(&path).unwrap();
+                assert_eq!(r.columns(), columns);
+                let mut all = Vec::new();
+                let mut chunk = Vec::new();
+                while r.next_chunk(&mut chunk, 333).unwrap() > 0 {
+                    all.extend_from_slice(&chunk);
+                }
+                // Both formats hold f64 exactly (CSV through Rust's shortest round-trip formatting).
+                assert_eq!(all, expected, "{name}");
             }
-            // Both formats hold f64 exactly (CSV through Rust's shortest round-trip formatting).
-            assert_eq!(all, records(), "{name}");
         }
+    }
+
+    #[test]
+    fn alsm_version_and_record_size_must_agree() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.alsm");
+        let mut w = MeasurementWriter::create(&path, Columns::ALL).unwrap();
+        w.write(&records()[..3]).unwrap();
+        w.finish().unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        // Claim version 1 while the records are 40 bytes: rejected, naming the layout.
+        bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let e = MeasurementReader::open(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("unsupported .alsm layout (version 1, header 64, record 40 bytes"),
+            "{e}"
+        );
     }
 
     #[test]

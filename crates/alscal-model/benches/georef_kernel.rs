@@ -34,6 +34,7 @@ fn setup() -> (Trajectory, Georeferencer, Vec<Measurement>) {
                 time: t,
                 range: 1000.0 + (i % 100) as f64,
                 scan_angle: ((i % 200) as f64 - 100.0) * 0.005,
+                along_angle: 0.0,
             }
         })
         .collect();

@@ -3,12 +3,20 @@
 //! ```text
 //! P*_W = t_W(t+δt) + R_GW Δ_NED + R_GW · ΔR_NG · R_NG(t+δt) · ( ΔR_LN R_LN · d(α*, ε) · ρ* + a_L* − a_G* )
 //!
-//! ρ* = ρ(1 + s_r) + Δr            α* = α(1 + s_α) + Δα            d = Ry(ε) · (0, sin α*, cos α*)
+//! ρ* = ρ(1 + s_r) + Δr            α* = α(1 + s_α) + Δα            d = Ry(ε + β) · (0, sin α*, cos α*)
 //! a_L* = a_L + Δa_L               a_G* = a_G + Δa_G  (a_G = 0 for an IMU trajectory; Δa_G always applies)
 //! ```
 //!
 //! With every error zero this is the seed's eq. (1), with the lever-arm sign corrected
 //! (`− a_G`: MODEL.md section 3, "The seed's sign").
+//!
+//! `β` is the pulse's **along-track angle**, a measured rotation of the beam about the scanner's
+//! y axis (positive tilts the beam forward, towards +x). It is zero for the seed's scanners, whose
+//! beam stays in the scan plane (oscillating mirror, rotating polygon); a conical (Palmer) scanner
+//! sweeps the beam out of that plane and records both angles of each pulse: any beam direction
+//! `(u_x, u_y, u_z)` with `u_z > 0` is `Ry(β)·(0, sin α, cos α)` with `α = asin u_y` and
+//! `β = atan2(u_x, u_z)`. It enters where MODEL.md's scan-plane tilt `ε` does, so the tilt is a
+//! constant error of the along-track angle exactly as `Δα` is of the scan angle.
 //!
 //! [`Georeferencer::new`] folds the constant factors (`ΔR_LN R_LN`, `ΔR_NG`, `a_L* − a_G*`)
 //! once per system; [`Georeferencer::point_at_pose`] evaluates the rest per pulse.
@@ -30,6 +38,22 @@ pub struct Measurement {
     pub range: f64,
     /// Scan angle `α`, radians; positive points the beam to starboard.
     pub scan_angle: f64,
+    /// Along-track angle `β`, radians: the beam's rotation about the scanner y axis, positive
+    /// forward; zero for a scanner whose beam stays in the scan plane.
+    pub along_angle: f64,
+}
+
+impl Measurement {
+    /// A pulse of a scanner whose beam stays in the scan plane (`β = 0`).
+    #[inline]
+    pub fn in_plane(time: f64, range: f64, scan_angle: f64) -> Self {
+        Self {
+            time,
+            range,
+            scan_angle,
+            along_angle: 0.0,
+        }
+    }
 }
 
 /// The beam direction in the scanner frame: `d(α, ε) = Ry(ε) · (0, sin α, cos α)`.
@@ -105,21 +129,22 @@ impl Georeferencer {
     pub fn scan_angle(&self, scan_angle: f64) -> f64 {
         scan_angle * self.angle_factor + self.angle_offset
     }
-    /// The beam direction `d(α*, ε)` in the scanner frame.
+    /// The beam direction `d(α*, ε + β)` in the scanner frame.
     #[inline]
-    pub fn beam(&self, scan_angle: f64) -> Vector<Scanner> {
-        beam_direction(self.scan_angle(scan_angle), self.tilt)
+    pub fn beam(&self, scan_angle: f64, along_angle: f64) -> Vector<Scanner> {
+        beam_direction(self.scan_angle(scan_angle), self.tilt + along_angle)
     }
     /// The body-frame vector from the IMU origin to the ground point,
-    /// `ΔR_LN R_LN d(α*, ε) ρ* + a_L* − a_G*`.
+    /// `ΔR_LN R_LN d(α*, ε + β) ρ* + a_L* − a_G*`.
     #[inline]
-    pub fn body_vector(&self, range: f64, scan_angle: f64) -> Vector<Body> {
-        self.r_ln * self.beam(scan_angle) * self.range(range) + self.lever
+    pub fn body_vector(&self, range: f64, scan_angle: f64, along_angle: f64) -> Vector<Body> {
+        self.r_ln * self.beam(scan_angle, along_angle) * self.range(range) + self.lever
     }
 
-    /// The ground point for a pulse whose pose (already at `t + δt`) is known.
+    /// The ground point for a pulse (range `ρ`, scan angle `α` and along-track angle `β`, radians)
+    /// whose pose (already at `t + δt`) is known.
     #[inline]
-    pub fn point_at_pose(&self, pose: &Pose, range: f64, scan_angle: f64) -> Vector<Ecef> {
+    pub fn point_at_pose(&self, pose: &Pose, range: f64, scan_angle: f64, along_angle: f64) -> Vector<Ecef> {
         let g = &pose.position;
         let (sl, cl) = g.lat.sin_cos();
         let (so, co) = g.lon.sin_cos();
@@ -127,14 +152,14 @@ impl Georeferencer {
         let r_gw = r_gw_trig(sl, cl, so, co);
         let r_ng = pose.attitude;
         // P*_W = t_W + R_GW Δ_NED + R_GW ΔR_NG R_NG (ΔR_LN R_LN d ρ* + a_L* − a_G*)
-        t_w + r_gw * (self.gnss_bias + self.dr_ng * (r_ng * self.body_vector(range, scan_angle)))
+        t_w + r_gw * (self.gnss_bias + self.dr_ng * (r_ng * self.body_vector(range, scan_angle, along_angle)))
     }
 
     /// The ground point of one measurement: the trajectory is interpolated at `t + δt`.
     #[inline]
     pub fn point(&self, trajectory: &Trajectory, m: &Measurement) -> Result<Vector<Ecef>, ModelError> {
         let pose = trajectory.interpolate(m.time + self.time_offset)?;
-        Ok(self.point_at_pose(&pose, m.range, m.scan_angle))
+        Ok(self.point_at_pose(&pose, m.range, m.scan_angle, m.along_angle))
     }
 
     /// As [`Georeferencer::point`], with a segment hint kept between sequential calls.
@@ -145,11 +170,13 @@ impl Georeferencer {
         m: &Measurement,
         hint: &mut usize,
     ) -> Result<Vector<Ecef>, ModelError> {
-        if !(m.range.is_finite() && m.scan_angle.is_finite()) {
-            let (field, value) = if m.range.is_finite() {
+        if !(m.range.is_finite() && m.scan_angle.is_finite() && m.along_angle.is_finite()) {
+            let (field, value) = if !m.range.is_finite() {
+                ("range", m.range)
+            } else if !m.scan_angle.is_finite() {
                 ("scan_angle", m.scan_angle)
             } else {
-                ("range", m.range)
+                ("along_angle", m.along_angle)
             };
             return Err(ModelError::NonFinite {
                 what: "measurement",
@@ -159,6 +186,6 @@ impl Georeferencer {
             });
         }
         let pose = trajectory.interpolate_hinted(m.time + self.time_offset, hint)?;
-        Ok(self.point_at_pose(&pose, m.range, m.scan_angle))
+        Ok(self.point_at_pose(&pose, m.range, m.scan_angle, m.along_angle))
     }
 }

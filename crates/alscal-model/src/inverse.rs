@@ -1,6 +1,6 @@
 //! Reverse georeferencing: from a ground point, its pulse time, the trajectory and the system,
-//! recover the range and scan angle that produced it (the exact inverse of seed eq. 2 as fixed by
-//! MODEL.md section 4), and the part of the point that no (range, scan angle) can produce.
+//! recover the range, scan angle and along-track angle that produced it (the exact inverse of seed
+//! eq. 2 as fixed by MODEL.md section 4), and the part of the point that lies off the scan plane.
 //!
 //! # The inversion
 //!
@@ -15,22 +15,26 @@
 //! ```text
 //! b   = R_NGᵀ · ΔR_NGᵀ · ( R_GWᵀ (P_W − t_W) − Δ_NED )      body-frame vector from the IMU origin
 //! s   = Ry(−ε) · (ΔR_LN R_LN)ᵀ · ( b − (a_L* − a_G*) )       scanner frame, scan-plane tilt removed
-//! ρ*  = |s|          α* = atan2(s_y, s_z)          residual = s_x
+//! ρ*  = |s|     α* = atan2(s_y, √(s_x² + s_z²))     β = atan2(s_x, s_z)     residual = s_x
 //! ρ   = (ρ* − Δr) / (1 + s_r)          α = (α* − Δα) / (1 + s_α)
 //! ```
+//!
+//! since `s = ρ* · Ry(β)·(0, sin α*, cos α*) = ρ* (cos α* sin β, sin α*, cos α* cos β)`.
 //!
 //! with the trajectory (`t_W`, `R_NG`, and `R_GW` at the trajectory point) interpolated at the
 //! pulse time plus the time offset, exactly as the forward model does.
 //!
 //! **The out-of-plane residual** `s_x` is the component of the scanner-frame vector along the
-//! scanner's x axis: the forward model's beam `d(α*, ε)` has none (after the tilt), so a non-zero
-//! `s_x` is what no (range, scan angle) can produce. It is a mounting diagnostic: a boresight or
-//! scan-plane error that the system file does not describe shows as a residual growing with range
-//! and scan angle. The range is the full scanner-to-point distance `|s|` (what a time-of-flight
-//! ranger measures, whatever the mounting); for a point on the scan plane (`s_x = 0`) the inversion
-//! is exact and georeferencing `(ρ, α)` again gives the point back. For a point off the plane, the
-//! re-georeferenced point lies on the plane at the same range, `√(s_x² + (ρ* − √(ρ*² − s_x²))²)`
-//! from the original.
+//! scanner's x axis: a planar scanner's beam `d(α*, ε)` has none (after the tilt), so for such a
+//! scanner a non-zero `s_x` (equivalently `β ≠ 0`) is what no (range, scan angle) can produce. It is
+//! a mounting diagnostic: a boresight or scan-plane error that the system file does not describe
+//! shows as a residual growing with range and scan angle. The range is the full scanner-to-point
+//! distance `|s|` (what a time-of-flight ranger measures, whatever the mounting).
+//!
+//! The inversion is exact for every point: georeferencing `(ρ, α, β)` again gives the point back,
+//! on the scan plane or off it. Dropping `β` (treating the scanner as planar) puts an off-plane
+//! point on the plane at the same range and scan angle, `(0, s_y, √(s_x² + s_z²))` in the scanner
+//! frame, `√(s_x² + (√(s_x² + s_z²) − s_z)²)` from the original.
 use crate::error::ModelError;
 use crate::frames::{Body, Ecef, Scanner, Vector};
 use crate::geodesy::geodetic_to_ecef_trig;
@@ -46,6 +50,9 @@ pub struct Recovered {
     pub range: f64,
     /// The scan angle `α` as the scanner recorded it (before offset and scale), radians.
     pub scan_angle: f64,
+    /// The along-track angle `β` (after the scan-plane tilt is removed), radians: zero for a point
+    /// on the scan plane.
+    pub along_angle: f64,
     /// Component of the scanner-frame vector along the scanner x axis (after the tilt is
     /// removed), metres: what no (range, scan angle) can produce.
     pub out_of_plane: f64,
@@ -75,10 +82,11 @@ pub fn scanner_vector_of_body(geo: &Georeferencer, b: &Vector<Body>) -> Vector<S
 pub fn recover_at_pose(geo: &Georeferencer, pose: &Pose, point: &Vector<Ecef>) -> Recovered {
     let s = scanner_vector_of_body(geo, &body_vector_of_point(geo, pose, point));
     let range_star = s.norm();
-    let angle_star = s.v.y.atan2(s.v.z);
+    let angle_star = s.v.y.atan2(s.v.x.hypot(s.v.z));
     Recovered {
         range: (range_star - geo.range_bias) / geo.range_factor,
         scan_angle: (angle_star - geo.angle_offset) / geo.angle_factor,
+        along_angle: s.v.x.atan2(s.v.z),
         out_of_plane: s.v.x,
     }
 }
@@ -180,10 +188,17 @@ mod tests {
             let (t0, t1) = traj.span();
             for _ in 0..50 {
                 // Keep t + δt inside the trajectory.
+                // Half the pulses in the scan plane, half off it as a conical scanner's are.
+                let along_angle = if rng.random_bool(0.5) {
+                    rng.random_range(-25.0f64..25.0).to_radians()
+                } else {
+                    0.0
+                };
                 let m = Measurement {
                     time: rng.random_range(t0 + 0.01..t1 - 0.01),
                     range: rng.random_range(50.0..6000.0),
                     scan_angle: rng.random_range(-75.0f64..75.0).to_radians(),
+                    along_angle,
                 };
                 let p = geo.point(&traj, &m).unwrap();
                 let mut hint = 0;
@@ -191,7 +206,10 @@ mod tests {
                 worst_range = worst_range.max((r.range - m.range).abs());
                 // The angle as a distance on the ground: ρ · Δα.
                 worst_range = worst_range.max((r.scan_angle - m.scan_angle).abs() * m.range);
-                worst_range = worst_range.max(r.out_of_plane.abs());
+                worst_range = worst_range.max((r.along_angle - m.along_angle).abs() * m.range);
+                // The residual is the scanner-frame x component, ρ* cos α* sin β.
+                let s_x = geo.range(m.range) * geo.scan_angle(m.scan_angle).cos() * m.along_angle.sin();
+                worst_range = worst_range.max((r.out_of_plane - s_x).abs());
                 let q = geo
                     .point(
                         &traj,
@@ -199,6 +217,7 @@ mod tests {
                             time: m.time,
                             range: r.range,
                             scan_angle: r.scan_angle,
+                            along_angle: r.along_angle,
                         },
                     )
                     .unwrap();
@@ -218,7 +237,9 @@ mod tests {
     #[test]
     fn out_of_plane_residual_is_the_along_track_offset() {
         // Level flight north at the equator, scanner aligned with the body: a point displaced
-        // 3 m forward (body x) of the beam's point shows a residual of +3 m and keeps its angle.
+        // 3 m forward (body x) of the beam's point shows a residual of +3 m; its scanner-frame
+        // vector is s = (3, 1000 sin 0.3, 1000 cos 0.3), so β = atan2(3, 1000 cos 0.3) and
+        // α = atan2(1000 sin 0.3, √(9 + (1000 cos 0.3)²)).
         let traj = Trajectory::new(vec![
             TrajectorySample {
                 time: 0.0,
@@ -238,6 +259,7 @@ mod tests {
             time: 0.5,
             range: 1000.0,
             scan_angle: 0.3,
+            along_angle: 0.0,
         };
         let p = geo.point(&traj, &m).unwrap();
         // Forward along the body x axis = north at the pose.
@@ -246,8 +268,24 @@ mod tests {
         let shifted = p + north * 3.0;
         let r = recover(&geo, &traj, m.time, &shifted, &mut 0).unwrap();
         assert!((r.out_of_plane - 3.0).abs() < 1e-6, "{r:?}");
-        assert!((r.scan_angle - 0.3).abs() < 1e-12);
+        let (sa, ca) = 0.3f64.sin_cos();
+        // 1e-9 rad is 1 µm at 1 km, far below the 1e-6 m geodetic rounding of the shifted point.
+        assert!((r.along_angle - 3.0f64.atan2(1000.0 * ca)).abs() < 1e-9, "{r:?}");
+        assert!((r.scan_angle - (1000.0 * sa).atan2((9.0 + (1000.0 * ca).powi(2)).sqrt())).abs() < 1e-9);
         assert!((r.range - (1000.0f64.powi(2) + 9.0).sqrt()).abs() < 1e-6);
+        // Georeferencing the recovered (ρ, α, β) gives the shifted point back.
+        let back = geo
+            .point(
+                &traj,
+                &Measurement {
+                    time: m.time,
+                    range: r.range,
+                    scan_angle: r.scan_angle,
+                    along_angle: r.along_angle,
+                },
+            )
+            .unwrap();
+        assert!((back - shifted).norm() < 1e-6);
         // The point is where the forward model puts it: ellipsoidal height near 1000 − 1000 cos 0.3.
         let g = ecef_to_geodetic(&p);
         assert!((g.height - 1000.0 * (1.0 - 0.3f64.cos())).abs() < 0.01);

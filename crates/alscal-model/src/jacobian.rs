@@ -56,7 +56,7 @@
 //!     TrajectorySample { time: 0.0, lat: 0.6, height: 1000.0, ..Default::default() },
 //!     TrajectorySample { time: 1.0, lat: 0.6 + 1e-5, height: 1000.0, ..Default::default() },
 //! ])?;
-//! let nadir = Measurement { time: 0.5, range: 1000.0, scan_angle: 0.0 };
+//! let nadir = Measurement { time: 0.5, range: 1000.0, scan_angle: 0.0, along_angle: 0.0 };
 //! let jac = JacobianEvaluator::new(&SystemModel::default()).evaluate(&trajectory, &nadir)?;
 //! // A boresight roll of 1° moves the nadir point 1000 m × 1° = 17.45 m sideways (to port: west).
 //! let up = alscal_model::geodesy::ecef_to_geodetic(&jac.point);
@@ -148,8 +148,6 @@ pub struct JacobianEvaluator {
     d_ins: [Matrix3<f64>; 3],
     /// Factor from each parameter's written unit to SI, in [`Param`] order.
     to_si: [f64; N_PARAMS],
-    /// `(sin ε, cos ε)` of the scan-plane tilt.
-    tilt_sin_cos: (f64, f64),
 }
 
 impl JacobianEvaluator {
@@ -175,7 +173,6 @@ impl JacobianEvaluator {
             d_boresight,
             d_ins,
             to_si: Param::ALL.map(|p| p.unit().to_si()),
-            tilt_sin_cos: geo.tilt.sin_cos(),
         }
     }
 
@@ -189,8 +186,15 @@ impl JacobianEvaluator {
     /// `rate` must be the trajectory's rate in the segment containing `pose.time`
     /// ([`Trajectory::rate`]); it is used only by the `time_offset` column.
     #[inline]
-    pub fn at_pose(&self, pose: &Pose, rate: &PoseRate, range: f64, scan_angle: f64) -> PointJacobian {
-        self.at_pose_with_factors(pose, rate, range, scan_angle).0
+    pub fn at_pose(
+        &self,
+        pose: &Pose,
+        rate: &PoseRate,
+        range: f64,
+        scan_angle: f64,
+        along_angle: f64,
+    ) -> PointJacobian {
+        self.at_pose_with_factors(pose, rate, range, scan_angle, along_angle).0
     }
 
     /// As [`JacobianEvaluator::at_pose`], also returning the intermediate factors.
@@ -201,6 +205,7 @@ impl JacobianEvaluator {
         rate: &PoseRate,
         range: f64,
         scan_angle: f64,
+        along_angle: f64,
     ) -> (PointJacobian, PointFactors) {
         let g = &self.geo;
         let pos = &pose.position;
@@ -217,7 +222,8 @@ impl JacobianEvaluator {
         let rho = g.range(range);
         let alpha = g.scan_angle(scan_angle);
         let (sa, ca) = alpha.sin_cos();
-        let (st, ct) = self.tilt_sin_cos;
+        // d = Ry(ε + β)·(0, sin α*, cos α*): the tilt and the along-track angle add.
+        let (st, ct) = (g.tilt + along_angle).sin_cos();
         let d = Vector3::new(ca * st, sa, ca * ct);
         let dd_dalpha = Vector3::new(-sa * st, ca, -sa * ct);
         let dd_dtilt = Vector3::new(ca * ct, 0.0, -ca * st);
@@ -289,7 +295,7 @@ impl JacobianEvaluator {
         let t = m.time + self.geo.time_offset;
         let pose = trajectory.interpolate(t)?;
         let rate = trajectory.rate(t)?;
-        Ok(self.at_pose(&pose, &rate, m.range, m.scan_angle))
+        Ok(self.at_pose(&pose, &rate, m.range, m.scan_angle, m.along_angle))
     }
 }
 
@@ -398,10 +404,17 @@ mod tests {
             let trajectory = random_trajectory(&mut rng);
             // Pulse times well inside a segment, so t + δt ± h stays in it.
             let time = 100.0 + 0.5 * rng.random_range(0..2) as f64 + rng.random_range(0.1..0.4);
+            // Along-track angles as a conical scanner's (±25°) in half the cases, in-plane otherwise.
+            let along_angle = if rng.random_bool(0.5) {
+                rng.random_range(-25.0f64..25.0).to_radians()
+            } else {
+                0.0
+            };
             let m = Measurement {
                 time,
                 range: rng.random_range(50.0..6000.0),
                 scan_angle: rng.random_range(-75.0f64..75.0).to_radians(),
+                along_angle,
             };
             let jac = JacobianEvaluator::new(&system).evaluate(&trajectory, &m).unwrap();
             let p0 = point_with(&system, &trajectory, &m);
@@ -449,6 +462,7 @@ mod tests {
                 time: 100.2,
                 range: rng.random_range(50.0..6000.0),
                 scan_angle: rng.random_range(-1.3..1.3),
+                along_angle: 0.0,
             };
             let pose = trajectory.interpolate(m.time).unwrap();
             let r_gw = crate::geodesy::r_gw(pose.position.lat, pose.position.lon).m;
@@ -524,6 +538,7 @@ mod tests {
             time: 0.5,
             range: 1000.0,
             scan_angle: 0.0,
+            along_angle: 0.0,
         };
         let jac = JacobianEvaluator::new(&system).evaluate(&trajectory, &m).unwrap();
         let d = enu(&jac, Param::BoresightRoll); // metres per degree
@@ -546,6 +561,7 @@ mod tests {
             time: 0.3,
             range: 987.0,
             scan_angle: 0.0,
+            along_angle: 0.0,
         };
         let jac = JacobianEvaluator::new(&SystemModel::default())
             .evaluate(&trajectory, &m)
@@ -569,6 +585,7 @@ mod tests {
             time: 100.3,
             range: 2000.0,
             scan_angle: 0.4,
+            along_angle: 0.0,
         };
         let jac = JacobianEvaluator::new(&system).evaluate(&trajectory, &m).unwrap();
         let pose = trajectory
@@ -596,6 +613,7 @@ mod tests {
                 time: 0.5,
                 range: 800.0,
                 scan_angle: 0.2,
+                along_angle: 0.0,
             };
             let jac = JacobianEvaluator::new(&SystemModel::default())
                 .evaluate(&trajectory, &m)
@@ -625,6 +643,7 @@ mod tests {
             time: 100.6,
             range: 1500.0,
             scan_angle: -0.5,
+            along_angle: 0.0,
         };
         let jac = JacobianEvaluator::new(&system).evaluate(&trajectory, &m).unwrap();
         let c = |p| jac.column(p).v;

@@ -42,7 +42,7 @@
 //!     TrajectorySample { time: 1.0, lat: 1e-5, height: 1000.0, ..Default::default() },
 //! ])?;
 //! let mut system = SystemModel::default();
-//! let nadir = Measurement { time: 0.0, range: 1000.0, scan_angle: 0.0 };
+//! let nadir = Measurement { time: 0.0, range: 1000.0, scan_angle: 0.0, along_angle: 0.0 };
 //! let p = Georeferencer::new(&system).point(&trajectory, &nadir)?;
 //! assert!((ecef_to_geodetic(&p).height - 0.0).abs() < 1e-6);
 //!

@@ -194,6 +194,7 @@ fn alscal(c: &Case) -> Vector<Ecef> {
         time: c.t,
         range: c.range,
         scan_angle: c.angle_deg.to_radians(),
+        along_angle: 0.0,
     };
     Georeferencer::new(&system).point(&trajectory, &m).unwrap()
 }
@@ -233,6 +234,7 @@ fn level_flight_at_the_equator_heading_north() {
                 time: 0.0,
                 range: 1000.0,
                 scan_angle: 0.0,
+                along_angle: 0.0,
             },
         )
         .unwrap();
@@ -245,6 +247,7 @@ fn level_flight_at_the_equator_heading_north() {
                 time: 0.0,
                 range,
                 scan_angle: 30f64.to_radians(),
+                along_angle: 0.0,
             },
         )
         .unwrap();
@@ -271,6 +274,7 @@ fn level_flight_near_the_pole_heading_east() {
         time: 0.0,
         range: 100.0,
         scan_angle: 90f64.to_radians(),
+        along_angle: 0.0,
     };
     let p = geo.point(&tr, &m).unwrap();
     let origin = Geodetic::new(lat, 0.0, 500.0);
@@ -305,6 +309,7 @@ fn antenna_lever_arm_sign_follows_model_md() {
                 time: 0.5,
                 range: 0.0,
                 scan_angle: 0.0,
+                along_angle: 0.0,
             },
         )
         .unwrap();

@@ -409,8 +409,8 @@ impl CalibrationDesign {
                         time: t,
                         source,
                     })?;
-                let a: Vector<Ecef> = geo.point_at_pose(&pose, 0.0, alpha);
-                let u = geo.point_at_pose(&pose, 1.0, alpha) - a;
+                let a: Vector<Ecef> = geo.point_at_pose(&pose, 0.0, alpha, 0.0);
+                let u = geo.point_at_pose(&pose, 1.0, alpha, 0.0) - a;
                 // Patches: the nearest one hit. Control points: each on its own, so that a target
                 // lying on a patch is seen too.
                 let mut best: Option<(usize, f64, f64)> = None;
@@ -454,7 +454,7 @@ impl CalibrationDesign {
                         .interpolate(t + geo.time_offset)
                         .expect("inside: interpolated above");
                     let rate = traj.rate(t + geo.time_offset).expect("inside");
-                    let pj = jac.at_pose(&pose, &rate, rho, alpha);
+                    let pj = jac.at_pose(&pose, &rate, rho, alpha, 0.0);
                     let (dirs, sigma): (Matrix3<f64>, f64) = if s.control {
                         (enu, self.sigma_control)
                     } else {

@@ -213,6 +213,7 @@ impl NominalStrip {
                 time,
                 range,
                 scan_angle: alpha,
+                along_angle: 0.0,
             });
         }
         Ok(out)
@@ -223,8 +224,8 @@ impl NominalStrip {
 /// height `ground`: Newton on `h(ρ)`, whose derivative is the beam's up component. The point is
 /// affine in the range, `P(ρ) = P(0) + ρ (P(1) − P(0))`.
 pub fn range_to_height(geo: &Georeferencer, pose: &Pose, alpha: f64, ground: f64, start: f64) -> f64 {
-    let p0 = geo.point_at_pose(pose, 0.0, alpha);
-    let u = geo.point_at_pose(pose, 1.0, alpha) - p0;
+    let p0 = geo.point_at_pose(pose, 0.0, alpha, 0.0);
+    let u = geo.point_at_pose(pose, 1.0, alpha, 0.0) - p0;
     let mut rho = start;
     for _ in 0..8 {
         let p: Vector<Ecef> = p0 + u * rho;

@@ -226,7 +226,9 @@ impl<'a> DisplacementKernel<'a> {
     pub fn jacobian(&self, m: &Measurement, hint: &mut usize) -> Result<PointJacobian, ModelError> {
         let tau = m.time + self.base.time_offset;
         let pose = self.trajectory.interpolate_hinted(tau, hint)?;
-        Ok(self.jacobian.at_pose(&pose, &self.rates[*hint], m.range, m.scan_angle))
+        Ok(self
+            .jacobian
+            .at_pose(&pose, &self.rates[*hint], m.range, m.scan_angle, m.along_angle))
     }
 
     /// The displacements of one measurement's ground point. `hints` are two segment hints kept
@@ -262,9 +264,9 @@ impl<'a> DisplacementKernel<'a> {
         let g = &self.base;
         let tau = m.time + g.time_offset;
         let pose = self.trajectory.interpolate_hinted(tau, &mut hints[0])?;
-        let (jac, f) = self
-            .jacobian
-            .at_pose_with_factors(&pose, &self.rates[hints[0]], m.range, m.scan_angle);
+        let (jac, f) =
+            self.jacobian
+                .at_pose_with_factors(&pose, &self.rates[hints[0]], m.range, m.scan_angle, m.along_angle);
         let point = jac.point;
         let enu = enu_rotation_at(&point);
         let first = enu * jac.columns; // 3 × 21, ENU metres per written unit
@@ -302,7 +304,7 @@ impl<'a> DisplacementKernel<'a> {
                 Exact::Lever(da) => em * da,
                 Exact::Gnss(dg) => eg * dg,
                 Exact::General => {
-                    let dk = gk.beam(m.scan_angle).v;
+                    let dk = gk.beam(m.scan_angle, m.along_angle).v;
                     let bk = gk.r_ln.m * dk * gk.range(m.range) + gk.lever.v;
                     let qk = gk.gnss_bias.v + gk.dr_ng.m * (f.r_ng * bk);
                     let q = g.gnss_bias.v + g.dr_ng.m * f.r_ng_body;
@@ -338,7 +340,9 @@ impl<'a> DisplacementKernel<'a> {
                             .trajectory
                             .interpolate_hinted(m.time + gk.time_offset, &mut hints[1])
                         {
-                            Ok(pose_k) => enu * (gk.point_at_pose(&pose_k, m.range, m.scan_angle) - point).v,
+                            Ok(pose_k) => {
+                                enu * (gk.point_at_pose(&pose_k, m.range, m.scan_angle, m.along_angle) - point).v
+                            }
                             Err(_) => {
                                 *time_offset_fallback = true;
                                 fo
@@ -398,6 +402,7 @@ mod tests {
                 time: 0.01 + i as f64 * 0.0248,
                 range: 300.0 + 20.0 * i as f64,
                 scan_angle: (-70.0 + 0.7 * i as f64).to_radians(),
+                along_angle: 0.0,
             };
             let d = kernel.evaluate(&m, &mut hints).unwrap();
             let base = Georeferencer::new(&system).point(&traj, &m).unwrap();
@@ -454,6 +459,7 @@ mod tests {
             time: 2.2,
             range: 3000.0,
             scan_angle: 0.5,
+            along_angle: 0.0,
         };
         // 0.3° boresight at 3 km: exact and first order differ by ~ ρ θ²/2 = 4 cm.
         let k = DisplacementKernel::new(&system, &ErrorBudget::seed(), &traj);

@@ -544,6 +544,7 @@ pub fn scan_angle_sweep(
             time,
             range,
             scan_angle: alpha,
+            along_angle: 0.0,
         };
         let d = kernel
             .evaluate(&m, &mut [0, 0])

@@ -38,7 +38,7 @@
 //! let traj = Trajectory::new(sim.navigation.truth_rate.clone().unwrap())?;
 //! let g = Georeferencer::new(&sim.truth_system);
 //! let r = &returns[0];
-//! let p = g.point(&traj, &Measurement { time: r.time, range: r.range, scan_angle: r.scan_angle })?;
+//! let p = g.point(&traj, &Measurement { time: r.time, range: r.range, scan_angle: r.scan_angle, along_angle: r.along_angle })?;
 //! assert!((p.v - nalgebra::Vector3::from(r.truth)).norm() < 1e-3);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```

@@ -363,6 +363,7 @@ mod tests {
                             time: 10.0,
                             range: rho,
                             scan_angle: alpha,
+                            along_angle: 0.0,
                         },
                     )
                     .unwrap();

@@ -18,6 +18,7 @@
 //! chunk (bounded memory).
 
 use crate::error::SimError;
+use crate::scenario::ScanPattern;
 use crate::simulate::{PulseRecord, PulseSink, Simulation, Summary, SurfaceClass};
 use alscal_formats::atomic::AtomicFile;
 use alscal_formats::crs::Crs;
@@ -60,9 +61,16 @@ impl OutputSink {
         let [lat, lon] = sim.scenario.terrain.origin.unwrap_or([0.0, 0.0]);
         let crs = Crs::Utm(UtmZone::from_lon_lat(lon, lat));
         let small = expected_pulses <= sim.scenario.output.csv_max_pulses;
-        let measurements = MeasurementWriter::create(dir.join("measurements.alsm"), Columns::ALL).map_err(out_err)?;
+        // A conical scanner's pulses carry the along-track angle (`.alsm` version 2); a planar
+        // scanner's files stay version 1 with no `along_angle` column.
+        let columns = if sim.scenario.scanner.pattern == ScanPattern::Palmer {
+            Columns::ALL
+        } else {
+            Columns::ATTRIBUTES
+        };
+        let measurements = MeasurementWriter::create(dir.join("measurements.alsm"), columns).map_err(out_err)?;
         let measurements_csv = if small {
-            Some(MeasurementWriter::create(dir.join("measurements.csv"), Columns::ALL).map_err(out_err)?)
+            Some(MeasurementWriter::create(dir.join("measurements.csv"), columns).map_err(out_err)?)
         } else {
             None
         };
@@ -121,6 +129,7 @@ impl PulseSink for OutputSink {
                 intensity: intensity(r),
                 return_number: 1,
                 strip: r.strip,
+                along_angle_deg: r.along_angle.to_degrees(),
             };
             let point = |xyz: [f64; 3]| LasPoint {
                 xyz: self.crs.coordinates(&Vector::<Ecef>::from_array(xyz)),

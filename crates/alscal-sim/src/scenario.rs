@@ -406,6 +406,10 @@ pub enum ScanPattern {
     Sinusoidal,
     /// Rotating polygon: every line sweeps the same way; pulses only inside the field of view.
     Polygon,
+    /// Palmer (conical / elliptical) scanner: a nutating mirror sweeps the beam around an ellipse
+    /// (`fov` across track, `along_fov` along track), looking forward and backward in turn, so
+    /// every pulse has an along-track angle too.
+    Palmer,
 }
 
 /// `[scanner]`.
@@ -414,11 +418,15 @@ pub enum ScanPattern {
 pub struct ScannerConfig {
     /// Pulse repetition rate, Hz (10 kHz to 2 MHz).
     pub pulse_rate: f64,
-    /// `sawtooth`, `sinusoidal` or `polygon`.
+    /// `sawtooth`, `sinusoidal`, `polygon` or `palmer`.
     pub pattern: ScanPattern,
-    /// Full field of view, degrees.
+    /// Full field of view across track, degrees.
     pub fov: f64,
-    /// Scan rate, Hz: full mirror periods per second (two lines each), or polygon lines per second.
+    /// Full field of view along track of the `palmer` pattern, degrees (ignored by the others,
+    /// whose beam stays in the scan plane). Equal to `fov` gives a circular cone.
+    pub along_fov: f64,
+    /// Scan rate, Hz: full mirror periods per second (two lines each), polygon lines per second,
+    /// or Palmer mirror revolutions per second.
     pub scan_rate: f64,
     /// Maximum range, metres: pulses without a hit within it are misses.
     pub max_range: f64,
@@ -433,6 +441,7 @@ impl Default for ScannerConfig {
             pulse_rate: 40_000.0,
             pattern: ScanPattern::Sawtooth,
             fov: 60.0,
+            along_fov: 28.0,
             scan_rate: 40.0,
             max_range: 3000.0,
             divergence: 0.0,

@@ -68,6 +68,8 @@ pub struct PulseRecord {
     pub range: f64,
     /// Recorded scan angle `α`, radians.
     pub scan_angle: f64,
+    /// Recorded along-track angle `β`, radians (zero for the planar scan patterns).
+    pub along_angle: f64,
     /// Strip number (1-based).
     pub strip: u16,
     /// What was hit.
@@ -541,9 +543,10 @@ impl<'a> Kernel<'a> {
         let truth = &sim.flight.trajectory;
         for i in 0..job.count {
             let t = strip.start_time + (job.first + i as u64) as f64 / self.prf;
-            let Some(alpha_true) = self.scan.angle(t - strip.start_time) else {
+            let Some(angles) = self.scan.angles(t - strip.start_time) else {
                 continue;
             };
+            let (alpha_true, beta) = (angles.scan, angles.along);
             c.pulses += 1;
             let Ok(pose) = truth.interpolate_hinted(t, &mut hint) else {
                 continue;
@@ -552,7 +555,8 @@ impl<'a> Kernel<'a> {
             let p_t = geodetic_to_ecef(&g).v;
             let m = r_gw(g.lat, g.lon).m * pose.attitude.m;
             let o = p_t + m * self.a_l;
-            let mut d = self.r_ln * beam_direction(alpha_true, self.tilt).v;
+            // d = R_LN* Ry(ε + β)(0, sin α*, cos α*): MODEL.md section 4 with the pulse's β.
+            let mut d = self.r_ln * beam_direction(alpha_true, self.tilt + beta).v;
             if self.divergence > 0.0 {
                 d = perturb_within_cone(&d, 0.5 * self.divergence, &mut rng);
             }
@@ -591,8 +595,13 @@ impl<'a> Kernel<'a> {
             if self.range_noise > 0.0 {
                 range += self.range_noise * rng.sample::<f64, _>(StandardNormal);
             }
+            let mut along_angle = beta;
             if self.angle_noise > 0.0 {
                 scan_angle += self.angle_noise * rng.sample::<f64, _>(StandardNormal);
+                if self.scan.is_conical() {
+                    // Both encoder angles of a conical scanner carry the same angle noise.
+                    along_angle += self.angle_noise * rng.sample::<f64, _>(StandardNormal);
+                }
             }
             let time = t - self.time_offset;
             let observed = self
@@ -603,6 +612,7 @@ impl<'a> Kernel<'a> {
                         time,
                         range,
                         scan_angle,
+                        along_angle,
                     },
                     &mut hint_rec,
                 )
@@ -612,6 +622,7 @@ impl<'a> Kernel<'a> {
                 time,
                 range,
                 scan_angle,
+                along_angle,
                 strip: strip.strip.id,
                 surface,
                 building,

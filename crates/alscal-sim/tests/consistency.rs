@@ -52,6 +52,7 @@ fn worst_error(traj: &Trajectory, sim: &Simulation, records: &[PulseRecord]) -> 
                         time: r.time,
                         range: r.range,
                         scan_angle: r.scan_angle,
+                        along_angle: r.along_angle,
                     },
                     &mut hint,
                 )
@@ -76,6 +77,45 @@ fn measurements_truth_trajectory_and_truth_system_reproduce_the_truth() {
             "{reference:?}: worst consistency error {:.3e} m over {} returns",
             worst,
             records.len()
+        );
+    }
+}
+
+#[test]
+fn a_palmer_scanner_is_consistent_and_sees_each_point_forward_and_backward() {
+    // The conical (elliptical) pattern: every pulse has an along-track angle β, which the
+    // measurements carry; with it, the truth system reproduces the true points as for a planar
+    // scanner. The scan-plane tilt (an error of β) and the boresight act on the cone as well.
+    for reference in [Reference::Imu, Reference::Antenna] {
+        let mut s = small();
+        s.system.reference = reference;
+        s.scanner.pattern = alscal_sim::scenario::ScanPattern::Palmer;
+        s.scanner.fov = 40.0;
+        s.scanner.along_fov = 28.0;
+        s.scanner.scan_rate = 20.0;
+        let (sim, records) = run(&s);
+        assert!(records.len() > 20_000, "{}", records.len());
+        let traj = Trajectory::new(sim.navigation.truth_rate.clone().unwrap()).unwrap();
+        let worst = worst_error(&traj, &sim, &records);
+        // As above: the inversion is exact, 1 mm is the contract.
+        assert!(worst < 1e-3, "{reference:?}: Palmer worst consistency error {worst} m");
+        // The recorded along-track angles span the cone: ±14° (the 28° along-track field of view).
+        let (lo, hi) = records.iter().fold((f64::MAX, f64::MIN), |(lo, hi), r| {
+            (lo.min(r.along_angle), hi.max(r.along_angle))
+        });
+        let half = 14f64.to_radians();
+        // Within 0.2° of the edge: the 10 kHz pulses sample the 20 Hz ellipse every 0.72°.
+        assert!(
+            (hi - half).abs() < 0.2f64.to_radians() && (lo + half).abs() < 0.2f64.to_radians(),
+            "{lo} {hi}"
+        );
+        let forward = records.iter().filter(|r| r.along_angle > 0.0).count() as f64 / records.len() as f64;
+        assert!((forward - 0.5).abs() < 0.05, "forward share {forward}");
+        eprintln!(
+            "{reference:?} Palmer: worst consistency error {worst:.3e} m over {} returns, β {:.2}..{:.2}°",
+            records.len(),
+            lo.to_degrees(),
+            hi.to_degrees()
         );
     }
 }

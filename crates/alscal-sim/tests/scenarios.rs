@@ -83,6 +83,7 @@ fn errors_against_truth(sim: &Simulation, traj: &Trajectory, records: &[PulseRec
                         time: r.time,
                         range: r.range,
                         scan_angle: r.scan_angle,
+                        along_angle: r.along_angle,
                     },
                 )
                 .unwrap();

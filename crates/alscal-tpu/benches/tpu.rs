@@ -40,6 +40,7 @@ fn setup() -> (SystemModel, Trajectory, Vec<Measurement>, UncertaintyModel) {
                 time: t,
                 range: 1000.0 / a.cos(),
                 scan_angle: a,
+                along_angle: 0.0,
             }
         })
         .collect();

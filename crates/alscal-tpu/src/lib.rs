@@ -34,7 +34,7 @@
 //!     std::path::Path::new("u.toml"),
 //! )?;
 //! let prop = Propagator::new(&SystemModel::default(), model);
-//! let m = Measurement { time: 0.5, range: 1000.0, scan_angle: 0.0 };
+//! let m = Measurement { time: 0.5, range: 1000.0, scan_angle: 0.0, along_angle: 0.0 };
 //! let tpu = prop.measurement(&trajectory, &m, SurfaceNormal::Vertical, &mut Cursor::default())?;
 //! assert!((tpu.sigma_north() - 0.03).abs() < 1e-9);
 //! assert!((tpu.sigma_vertical() - 0.02).abs() < 1e-9); // the nadir beam is vertical

@@ -94,8 +94,8 @@ pub fn monte_carlo(
     let rho0 = geo0.range(m.range);
     // The beam axis: the equation is linear in the range.
     let u = {
-        let a = geo0.point_at_pose(&pose0, m.range + 1.0, m.scan_angle).v;
-        let b = geo0.point_at_pose(&pose0, m.range, m.scan_angle).v;
+        let a = geo0.point_at_pose(&pose0, m.range + 1.0, m.scan_angle, m.along_angle).v;
+        let b = geo0.point_at_pose(&pose0, m.range, m.scan_angle, m.along_angle).v;
         (a - b).normalize()
     };
     let up = r_enu.row(2).transpose();
@@ -170,7 +170,7 @@ pub fn monte_carlo(
             a.yaw + s_ins[2] * z(),
         );
         pose.attitude = Rotation::from_matrix(noisy.matrix());
-        let p = geo.point_at_pose(&pose, m.range, m.scan_angle).v;
+        let p = geo.point_at_pose(&pose, m.range, m.scan_angle, m.along_angle).v;
         d.push(r_enu * (p - p0));
     }
     let nf = d.len() as f64;

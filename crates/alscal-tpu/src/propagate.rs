@@ -261,12 +261,13 @@ impl Propagator {
         rate: &PoseRate,
         range: f64,
         scan_angle: f64,
+        along_angle: f64,
         gnss_ned: [f64; 3],
         ins_rph: [f64; 3],
         normal: SurfaceNormal,
     ) -> PointTpu {
         let m = &self.model;
-        let jp = self.jac.at_pose(pose, rate, range, scan_angle);
+        let jp = self.jac.at_pose(pose, rate, range, scan_angle, along_angle);
         let col = |p: Param| jp.columns.column(p.index()).into_owned();
         let mut s = Matrix3::zeros();
         let mut add = |v: Vector3<f64>, sigma: f64| {
@@ -403,7 +404,7 @@ impl Propagator {
             }
         };
         let (g, i) = self.model.trajectory_sigmas(t, &mut cursor.sigma_hint);
-        Ok(self.at_pose(&pose, &rate, m.range, m.scan_angle, g, i, normal))
+        Ok(self.at_pose(&pose, &rate, m.range, m.scan_angle, m.along_angle, g, i, normal))
     }
 
     /// Propagates a batch in parallel (rayon, blocks of 4096 pulses with their own cursors).
@@ -510,6 +511,7 @@ pub(crate) mod tests {
             time: 100.0 + 0.5 * rng.random_range(0..2) as f64 + rng.random_range(0.1..0.4),
             range: h * rng.random_range(0.9..1.6),
             scan_angle: rng.random_range(-35.0f64..35.0).to_radians(),
+            along_angle: 0.0,
         };
         (system, trajectory, m)
     }
@@ -528,7 +530,7 @@ pub(crate) mod tests {
             let t = m.time + geo.time_offset;
             let pose = trajectory.interpolate(t).unwrap();
             let rate = trajectory.rate(t).unwrap();
-            let jp = prop.jac.at_pose(&pose, &rate, m.range, m.scan_angle);
+            let jp = prop.jac.at_pose(&pose, &rate, m.range, m.scan_angle, m.along_angle);
             let cols = prop.euler_columns(&pose, &jp, m.range, m.scan_angle);
             let rpy = RollPitchYaw::from_matrix(&pose.attitude.m);
             let h = 1e-6;
@@ -539,7 +541,7 @@ pub(crate) mod tests {
                     let mut p = pose;
                     p.attitude =
                         alscal_model::frames::Rotation::from_matrix(RollPitchYaw::new(a[0], a[1], a[2]).matrix());
-                    geo.point_at_pose(&p, m.range, m.scan_angle).v
+                    geo.point_at_pose(&p, m.range, m.scan_angle, m.along_angle).v
                 };
                 let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
                 let err = (fd - an).norm();
@@ -604,12 +606,13 @@ pub(crate) mod tests {
             time: 0.5,
             range: 1000.0,
             scan_angle: 0.0,
+            along_angle: 0.0,
         };
         let mut model = UncertaintyModel::default();
         model.footprint.beam_divergence = 0.5e-3;
         let p = Propagator::new(&SystemModel::default(), model);
         let pose = trajectory.interpolate(0.5).unwrap();
-        let g = ecef_to_geodetic(&p.georeferencer().point_at_pose(&pose, 1000.0, 0.0));
+        let g = ecef_to_geodetic(&p.georeferencer().point_at_pose(&pose, 1000.0, 0.0, 0.0));
         let enu_to_ecef = alscal_model::geodesy::r_ecef_enu(g.lat, g.lon).m.transpose();
         let n_enu = Vector3::new(30f64.to_radians().sin(), 0.0, 30f64.to_radians().cos());
         let tpu = p

@@ -155,10 +155,11 @@ fn load(system_file: &str) -> Case {
                 time: p.gps_time,
                 range: r.range,
                 scan_angle: r.scan_angle,
+                along_angle: 0.0,
             };
             // The geometry of the re-georeferenced point (on the scan plane).
             let pose = trajectory.interpolate(m.time).unwrap();
-            let pt = geo.point_at_pose(&pose, m.range, m.scan_angle);
+            let pt = geo.point_at_pose(&pose, m.range, m.scan_angle, m.along_angle);
             let t_w = geodetic_to_ecef(&pose.position);
             let q = r_gw(pose.position.lat, pose.position.lon).inverse() * (pt - t_w);
             let rpy = RollPitchYaw::from_matrix(&pose.attitude.m);

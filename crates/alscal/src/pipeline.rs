@@ -113,7 +113,11 @@ pub fn georeference(
 ) -> Result<GeorefSummary> {
     let kind = output_kind(output)?;
     let geo = Georeferencer::new(system);
-    let columns = reader.columns();
+    // The attributes carried to the output (the along-track angle is a measurement, not carried).
+    let columns = alscal_formats::measurements::Columns {
+        along_angle: false,
+        ..reader.columns()
+    };
     let input = reader.path().to_path_buf();
     let pb = crate::progress::bar(reader.total(), "georef", quiet);
     // A reader thread keeps the next chunks coming while this one is computed and written.

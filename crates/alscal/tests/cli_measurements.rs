@@ -117,11 +117,69 @@ fn leeward_first_point_recovers_its_range_and_scan_angle() {
 }
 
 #[test]
-fn leeward_round_trip_moves_each_point_by_its_out_of_plane_residual() {
-    // LAS → measurements → LAS: the re-georeferenced point is the original up to what the
-    // (range, angle) pair cannot carry: the out-of-plane residual s_x, which moves it by
-    // √(s_x² + (ρ* − √(ρ*² − s_x²))²) (inverse.rs). leeward's config has no scan-plane yaw, and
-    // the residuals reach 600 m: docs/leeward.md.
+fn leeward_round_trip_las_measurements_las_reproduces_the_coordinates() {
+    // LAS → measurements → LAS on a real flight: the recovered (range, scan angle, along-track
+    // angle) put every point back where it was, although leeward's config omits a ~14° scan-plane
+    // yaw (docs/leeward.md) and the points lie up to 600 m off its scan plane: the along-track
+    // angle carries that residual exactly.
+    let dir = tempfile::tempdir().unwrap();
+    let d = repo().join("tests/data/leeward");
+    for meas_name in ["m.csv", "m.alsm"] {
+        let m = dir.path().join(meas_name);
+        ok(measurements(
+            &d.join("points.las"),
+            &d.join("sbet.out"),
+            &d.join("system.toml"),
+            &m,
+            &[],
+        ));
+        let back = dir.path().join("back.las");
+        ok(georef(
+            &m,
+            &d.join("sbet.out"),
+            &d.join("system.toml"),
+            &back,
+            "EPSG:32611",
+        ));
+        let mut las = alscal_formats::las_read::LasReader::open(d.join("points.las")).unwrap();
+        let scale_in = las.info().scale;
+        let mut pts = Vec::new();
+        las.next_chunk(&mut pts, 2000).unwrap();
+        let mut out = alscal_formats::las_read::LasReader::open(&back).unwrap();
+        let scale_out = out.info().scale;
+        let mut got = Vec::new();
+        out.next_chunk(&mut got, 2000).unwrap();
+        assert_eq!(got.len(), pts.len());
+        let mut worst = [0.0f64; 3];
+        for (p, q) in pts.iter().zip(&got) {
+            assert_eq!(p.gps_time, q.gps_time);
+            assert_eq!(p.point_source_id, q.point_source_id);
+            for ((w, a), b) in worst.iter_mut().zip(p.xyz).zip(q.xyz) {
+                *w = w.max((a - b).abs());
+            }
+        }
+        // The bound: 1 mm beyond the LAS grids' resolution (half a step of the input's
+        // scale, half of the output's 0.1 mm). What remains after that is the model's rounding.
+        for k in 0..3 {
+            let grid = 0.5 * (scale_in[k] + scale_out[k]);
+            assert!(
+                worst[k] <= grid + 1e-3,
+                "{meas_name}: axis {k}: worst {} m against the grid {grid} m + 1 mm",
+                worst[k]
+            );
+        }
+        eprintln!(
+            "leeward {meas_name}: LAS → measurements → LAS worst |Δ| {:.2e} {:.2e} {:.2e} m (grids {:?}, {:?})",
+            worst[0], worst[1], worst[2], scale_in, scale_out
+        );
+    }
+}
+
+#[test]
+fn leeward_without_the_along_track_angle_each_point_moves_by_its_out_of_plane_residual() {
+    // Treating the scanner as planar (dropping the along_angle column) puts each point on the
+    // scan plane at the same range and scan angle: it moves by √(s_x² + (√(s_x² + s_z²) − s_z)²)
+    // (inverse.rs).
     let dir = tempfile::tempdir().unwrap();
     let d = repo().join("tests/data/leeward");
     let m = dir.path().join("m.csv");
@@ -132,34 +190,47 @@ fn leeward_round_trip_moves_each_point_by_its_out_of_plane_residual() {
         &m,
         &[],
     ));
+    let (hm, rm) = read_csv(&m);
+    let planar = dir.path().join("planar.csv");
+    let keep: Vec<usize> = (0..hm.len()).filter(|&i| hm[i] != "along_angle").collect();
+    let mut text = keep.iter().map(|&i| hm[i].as_str()).collect::<Vec<_>>().join(",") + "\n";
+    for r in &rm {
+        text += &(keep.iter().map(|&i| r[i].to_string()).collect::<Vec<_>>().join(",") + "\n");
+    }
+    std::fs::write(&planar, text).unwrap();
     let back = dir.path().join("back.csv");
     ok(georef(
-        &m,
+        &planar,
         &d.join("sbet.out"),
         &d.join("system.toml"),
         &back,
         "utm:11n",
     ));
-    let (hm, rm) = read_csv(&m);
     let (hb, rb) = read_csv(&back);
     let mut las = alscal_formats::las_read::LasReader::open(d.join("points.las")).unwrap();
     let mut pts = Vec::new();
     las.next_chunk(&mut pts, 2000).unwrap();
     let crs = alscal_formats::crs::PointCrs::from_epsg(32611).unwrap();
     let mut worst: f64 = 0.0;
+    let mut moved: f64 = 0.0;
     for ((p, m), b) in pts.iter().zip(&rm).zip(&rb) {
         // Compared in ECEF (UTM distances carry the point scale factor).
         let e0 = crs.to_ecef(p.xyz).unwrap();
         let e1 = crs
             .to_ecef([b[col(&hb, "easting")], b[col(&hb, "northing")], b[col(&hb, "height")]])
             .unwrap();
+        // s = (s_x, s_y, s_z) with s_y = ρ sin α; the planar point is (0, s_y, √(s_x² + s_z²)).
         let r = m[col(&hm, "out_of_plane")];
         let rho = m[col(&hm, "range")];
-        let predicted = (r * r + (rho - (rho * rho - r * r).sqrt()).powi(2)).sqrt();
+        let s_y = rho * m[col(&hm, "scan_angle")].to_radians().sin();
+        let s_z = (rho * rho - s_y * s_y - r * r).sqrt();
+        let predicted = (r * r + ((r * r + s_z * s_z).sqrt() - s_z).powi(2)).sqrt();
         worst = worst.max(((e1 - e0).norm() - predicted).abs());
+        moved = moved.max((e1 - e0).norm());
     }
     // CSV carries full precision; UTM ↔ geodetic round trips are sub-micrometre: 1 mm.
-    eprintln!("leeward: displacement predicted from the residual within {worst:.3e} m");
+    eprintln!("leeward planar: points move up to {moved:.1} m, as predicted within {worst:.3e} m");
+    assert!(moved > 100.0, "the residuals reach hundreds of metres: {moved}");
     assert!(worst < 1e-3, "worst {worst} m");
 }
 

@@ -144,6 +144,7 @@ fn survey_mode_writes_every_output_and_per_point_displacements_match_the_equatio
             time: v[0],
             range: v[1],
             scan_angle: v[2].to_radians(),
+            along_angle: 0.0,
         };
         let base = Georeferencer::new(&system).point(&trajectory, &m).unwrap();
         let at = ecef_to_geodetic(&base);

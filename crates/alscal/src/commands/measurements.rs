@@ -37,11 +37,15 @@ pub struct MeasurementsArgs {
     /// System file (TOML): trajectory reference, lever arms (m), mounting (deg), [errors].
     #[arg(long, value_name = "FILE")]
     pub system: PathBuf,
-    /// Output measurements: .csv (time,range,scan_angle,intensity,return_number,strip,out_of_plane;
-    /// s, m, deg, -, -, point source id, m), .alsm (binary, docs/formats.md; no out-of-plane
-    /// column), or .las/.laz: the points themselves (LAS 1.4 point format 6, WGS 84 / UTM of the
-    /// first point, GPS time, scan angle, intensity, return number and point source id kept) with
-    /// extra bytes `range` (m), `recovered_scan_angle` (deg) and `out_of_plane` (m).
+    /// Output measurements: .csv (time,range,scan_angle,intensity,return_number,strip,along_angle,
+    /// out_of_plane; s, m, deg, -, -, point source id, deg, m), .alsm (binary version 2,
+    /// docs/formats.md; no out-of-plane column), or .las/.laz: the points themselves (LAS 1.4 point
+    /// format 6, WGS 84 / UTM of the first point, GPS time, scan angle, intensity, return number and
+    /// point source id kept) with extra bytes `range` (m), `recovered_scan_angle` (deg),
+    /// `out_of_plane` (m) and `along_angle` (deg). The along-track angle β is the beam's rotation
+    /// out of the scan plane that puts it on the point: with it, `alscal georef` reproduces every
+    /// point exactly; for a planar scanner whose system file is right it is ~0, and a non-zero
+    /// value is a mounting error the system file does not describe.
     #[arg(long, value_name = "FILE")]
     pub output: PathBuf,
     /// GPS week of the survey, needed when the LAS times and the trajectory times are on
@@ -195,6 +199,7 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
                                 intensity: p.intensity,
                                 return_number: p.return_number,
                                 strip: p.point_source_id,
+                                along_angle_deg: m.along_angle.to_degrees(),
                             };
                             *r = m.out_of_plane;
                         }
@@ -230,6 +235,7 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
                             ExtraField::new("range", ExtraType::F64, "recovered range, m"),
                             ExtraField::new("recovered_scan_angle", ExtraType::F64, "recovered scan angle, deg"),
                             ExtraField::new("out_of_plane", ExtraType::F64, "out-of-plane residual, m"),
+                            ExtraField::new("along_angle", ExtraType::F64, "recovered along-track angle, deg"),
                         ],
                     )?);
                 }
@@ -247,7 +253,7 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
                     .collect_into_vec(buf);
                 extra.clear();
                 for (m, r) in out[..n].iter().zip(&oop[..n]) {
-                    extra.extend_from_slice(&[m.range, m.scan_angle_deg, *r]);
+                    extra.extend_from_slice(&[m.range, m.scan_angle_deg, *r, m.along_angle_deg]);
                 }
                 w.as_mut().expect("created above").write_with_extra(buf, extra)?;
             }

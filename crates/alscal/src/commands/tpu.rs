@@ -166,6 +166,7 @@ impl Input {
                                         time,
                                         range: m.range,
                                         scan_angle: m.scan_angle,
+                                        along_angle: m.along_angle,
                                     },
                                     ecef.v,
                                 ))
