@@ -43,6 +43,9 @@ pub struct LasPoint {
     pub return_number: u8,
     /// Point source id (the strip).
     pub point_source_id: u16,
+    /// ASPRS classification (LAS 1.4 R15 Table 17: 0 created, never classified; 1 unclassified;
+    /// 2 ground; 6 building; ...).
+    pub classification: u8,
 }
 
 /// Encodes one point format 6 record; `Err(axis)` if a coordinate does not fit the integers.
@@ -59,7 +62,7 @@ fn encode_format6(rec: &mut [u8], p: &LasPoint, t: &[Transform; 3]) -> std::resu
     let r = p.return_number.clamp(1, 15);
     rec[14] = r | (r << 4); // return number, number of returns (at least the return number)
     rec[15] = 0; // classification flags, scanner channel, scan direction, edge of flight line
-    rec[16] = 0; // classification: created, never classified
+    rec[16] = p.classification;
     rec[17] = 0; // user data
     let angle = (p.scan_angle_deg / 0.006).round().clamp(-30000.0, 30000.0) as i16;
     rec[18..20].copy_from_slice(&angle.to_le_bytes());
@@ -169,6 +172,10 @@ pub struct OutputCrs {
     pub scale: [f64; 3],
     /// EPSG code (for messages and summaries).
     pub epsg: u32,
+    /// LAS integer offsets per axis; `None` fixes them from the first point (rounded to 1 km,
+    /// or 1 unit for scales below 1e-6). Giving an input file's own scale and offsets keeps its
+    /// integer coordinates exactly.
+    pub offset: Option<[f64; 3]>,
 }
 
 impl From<Crs> for OutputCrs {
@@ -177,6 +184,7 @@ impl From<Crs> for OutputCrs {
             wkt: c.wkt(),
             scale: c.las_scale(),
             epsg: c.epsg(),
+            offset: None,
         }
     }
 }
@@ -264,7 +272,10 @@ impl LasWriter {
         }; 3];
         for i in 0..3 {
             let round = if scale[i] < 1e-6 { 1.0 } else { 1000.0 };
-            let offset = first.map(|p| (p.xyz[i] / round).round() * round).unwrap_or(0.0);
+            let offset = match self.crs.offset {
+                Some(o) => o[i],
+                None => first.map(|p| (p.xyz[i] / round).round() * round).unwrap_or(0.0),
+            };
             t[i] = Transform {
                 scale: scale[i],
                 offset,

@@ -48,10 +48,51 @@ pub struct LasRecord {
 pub struct ExtraBytesField {
     /// Name.
     pub name: String,
-    /// LAS data type code (1–10: u8 i8 u16 i16 u32 i32 u64 i64 f32 f64; 0: undocumented bytes).
+    /// LAS data type code (1–10: u8 i8 u16 i16 u32 i32 u64 i64 f32 f64; 0: undocumented bytes;
+    /// 11–30: the deprecated 2- and 3-element arrays of LAS 1.4 R13).
     pub data_type: u8,
     /// Description.
     pub description: String,
+    /// Bytes per point (for type 0, the descriptor's options byte).
+    pub size: u16,
+    /// Scale (options bit 3), applied on read: value = raw · scale + offset.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scale: Option<f64>,
+    /// Offset (options bit 4), applied on read.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub offset: Option<f64>,
+}
+
+impl ExtraBytesField {
+    /// Bytes of one element of a data type 1–10.
+    fn element_size(t: u8) -> u16 {
+        match t {
+            1 | 2 => 1,
+            3 | 4 => 2,
+            5 | 6 | 9 => 4,
+            7 | 8 | 10 => 8,
+            _ => 0,
+        }
+    }
+    /// Decodes this field's raw bytes (`raw.len() == size`) as scaled and offset `f64`, or NaN
+    /// for undocumented bytes and arrays.
+    #[inline]
+    pub fn decode(&self, raw: &[u8]) -> f64 {
+        let v = match (self.data_type, raw) {
+            (1, &[a]) => a as f64,
+            (2, &[a]) => a as i8 as f64,
+            (3, &[a, b]) => u16::from_le_bytes([a, b]) as f64,
+            (4, &[a, b]) => i16::from_le_bytes([a, b]) as f64,
+            (5, r) if r.len() == 4 => u32::from_le_bytes(r.try_into().expect("4")) as f64,
+            (6, r) if r.len() == 4 => i32::from_le_bytes(r.try_into().expect("4")) as f64,
+            (7, r) if r.len() == 8 => u64::from_le_bytes(r.try_into().expect("8")) as f64,
+            (8, r) if r.len() == 8 => i64::from_le_bytes(r.try_into().expect("8")) as f64,
+            (9, r) if r.len() == 4 => f32::from_le_bytes(r.try_into().expect("4")) as f64,
+            (10, r) if r.len() == 8 => f64::from_le_bytes(r.try_into().expect("8")),
+            _ => return f64::NAN,
+        };
+        v * self.scale.unwrap_or(1.0) + self.offset.unwrap_or(0.0)
+    }
 }
 
 /// Header facts about a LAS/LAZ file.
@@ -154,10 +195,25 @@ fn extra_bytes_fields(header: &las::Header) -> Vec<ExtraBytesField> {
                     let end = b.iter().position(|&c| c == 0).unwrap_or(b.len());
                     String::from_utf8_lossy(&b[..end]).into_owned()
                 };
+                // ASPRS LAS 1.4 R15 Table 24: options bit 3 scale, bit 4 offset (doubles at bytes
+                // 112 and 136, the first of three); for type 0 the options byte is the size.
+                let (t, options) = (rec[2], rec[3]);
+                let double = |at: usize| f64::from_le_bytes(rec[at..at + 8].try_into().expect("8 bytes"));
+                let size = match t {
+                    0 => options as u16,
+                    1..=10 => ExtraBytesField::element_size(t),
+                    11..=20 => 2 * ExtraBytesField::element_size(t - 10),
+                    21..=30 => 3 * ExtraBytesField::element_size(t - 20),
+                    _ => 0,
+                };
+                let scaled = (1..=10).contains(&t);
                 out.push(ExtraBytesField {
-                    data_type: rec[2],
+                    data_type: t,
                     name: cstr(&rec[4..36]),
                     description: cstr(&rec[160..192]),
+                    size,
+                    scale: (scaled && options & 0x08 != 0).then(|| double(112)),
+                    offset: (scaled && options & 0x10 != 0).then(|| double(136)),
                 });
             }
         }
@@ -189,16 +245,16 @@ impl LasReader {
         // The version as the file states it (the `las` crate may report the version it upgraded to).
         let v = file_version(&path).unwrap_or(h.version());
         let extra_bytes = extra_bytes_fields(h);
-        let declared: u16 = extra_bytes
-            .iter()
-            .map(|f| match f.data_type {
-                1 | 2 => 1,
-                3 | 4 => 2,
-                5 | 6 | 9 => 4,
-                7 | 8 | 10 => 8,
-                _ => 0,
-            })
-            .sum();
+        let declared: u16 = extra_bytes.iter().map(|f| f.size).sum();
+        if declared > fmt.extra_bytes {
+            return Err(FormatError::invalid(
+                &path,
+                format!(
+                    "the Extra Bytes VLR declares {declared} bytes per point but the records carry {}",
+                    fmt.extra_bytes
+                ),
+            ));
+        }
         let info = LasInfo {
             version: (v.major, v.minor),
             point_format: fmt
@@ -261,8 +317,10 @@ impl LasReader {
     }
 
     /// As [`LasReader::next_chunk`], also decoding the declared extra-bytes fields of each point
-    /// into `extra` (one row of `info().extra_bytes.len()` values per point, as `f64`; NaN for
-    /// fields of undocumented type or scaled/offset options this reader does not apply).
+    /// into `extra` (one row of `info().extra_bytes.len()` values per point, as `f64`, with the
+    /// descriptor's scale and offset applied, raw · scale + offset, as laspy does; NaN for
+    /// undocumented bytes (type 0) and the deprecated array types). No-data values are not
+    /// replaced (laspy does not either).
     pub fn next_chunk_with_extra(
         &mut self,
         out: &mut Vec<LasRecord>,
@@ -282,21 +340,8 @@ impl LasReader {
         for rec in self.data.raw_bytes().chunks_exact(len) {
             let mut o = base;
             for f in fields {
-                let b = |k: usize| -> Option<&[u8]> { rec.get(o..o + k) };
-                let (v, size) = match f.data_type {
-                    1 => (b(1).map(|x| x[0] as f64), 1),
-                    2 => (b(1).map(|x| x[0] as i8 as f64), 1),
-                    3 => (b(2).map(|x| u16::from_le_bytes([x[0], x[1]]) as f64), 2),
-                    4 => (b(2).map(|x| i16::from_le_bytes([x[0], x[1]]) as f64), 2),
-                    5 => (b(4).map(|x| u32::from_le_bytes(x.try_into().expect("4")) as f64), 4),
-                    6 => (b(4).map(|x| i32::from_le_bytes(x.try_into().expect("4")) as f64), 4),
-                    7 => (b(8).map(|x| u64::from_le_bytes(x.try_into().expect("8")) as f64), 8),
-                    8 => (b(8).map(|x| i64::from_le_bytes(x.try_into().expect("8")) as f64), 8),
-                    9 => (b(4).map(|x| f32::from_le_bytes(x.try_into().expect("4")) as f64), 4),
-                    10 => (b(8).map(|x| f64::from_le_bytes(x.try_into().expect("8"))), 8),
-                    _ => (None, 0),
-                };
-                extra.push(v.unwrap_or(f64::NAN));
+                let size = f.size as usize;
+                extra.push(rec.get(o..o + size).map(|raw| f.decode(raw)).unwrap_or(f64::NAN));
                 o += size;
             }
         }

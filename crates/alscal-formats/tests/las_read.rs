@@ -170,3 +170,44 @@ fn corrupt_laz_data_is_an_error_not_a_panic() {
         assert!(r.next_chunk(&mut buf, 100).is_err());
     }
 }
+
+#[test]
+fn scaled_extra_bytes_read_as_laspy_reads_them() {
+    // extra_scaled.las (scripts/make_extra_bytes_fixture.py): descriptors with scale and offset,
+    // scale only, offset only (the unused slot holding a wrong 777 that must be ignored), a
+    // 3-element array (sized, not decoded) and unscaled fields; laspy's values in the CSV.
+    let d = repo().join("tests/data/las/formats");
+    let mut r = LasReader::open(d.join("extra_scaled.las")).unwrap();
+    let fields = r.info().extra_bytes.clone();
+    let names: Vec<&str> = fields.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["sigma_u16", "depth_i32", "flag_u8", "vec3", "range_f64", "angle_i16"]
+    );
+    assert_eq!((fields[1].scale, fields[1].offset), (Some(1e-3), None));
+    assert_eq!((fields[2].scale, fields[2].offset), (None, Some(-5.0)));
+    assert_eq!(fields[3].size, 24);
+    assert_eq!(r.info().extra_bytes_len, 0);
+    let text = std::fs::read_to_string(d.join("extra_scaled.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let (mut recs, mut vals) = (Vec::new(), Vec::new());
+    assert_eq!(r.next_chunk_with_extra(&mut recs, &mut vals, 100).unwrap(), rows.len());
+    let k = fields.len();
+    for (i, row) in rows.iter().enumerate() {
+        for (c, name) in header.iter().enumerate().skip(1) {
+            let j = names.iter().position(|n| n == name).unwrap();
+            let (ours, laspy) = (vals[i * k + j], row[c]);
+            // Both compute raw · scale + offset in f64: the same operations, the same rounding;
+            // 1e-12 relative allows a fused multiply-add on either side.
+            assert!(
+                (ours - laspy).abs() <= 1e-12 * laspy.abs().max(1.0),
+                "point {i} {name}: alscal {ours}, laspy {laspy}"
+            );
+        }
+        assert!(vals[i * k + 3].is_nan(), "arrays are not decoded");
+    }
+}

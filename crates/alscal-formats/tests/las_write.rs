@@ -22,6 +22,7 @@ fn extra_bytes_flight_lines_and_scan_angles_round_trip() {
             intensity: (i * 7 % 65536) as u16,
             return_number: (i % 5 + 1) as u8,
             point_source_id: (i / 2500) as u16 + 100,
+            classification: [0u8, 1, 2, 6, 7, 9][i % 6],
         })
         .collect();
     let extra: Vec<f64> = (0..pts.len())
@@ -55,6 +56,7 @@ fn extra_bytes_flight_lines_and_scan_angles_round_trip() {
                 assert_eq!(p.point_source_id, q.point_source_id);
                 assert_eq!(p.intensity, q.intensity);
                 assert_eq!(p.return_number, q.return_number);
+                assert_eq!(p.classification, q.classification);
                 // 0.006° steps; read back in f32.
                 assert!((p.scan_angle_deg - q.scan_angle_deg).abs() <= 0.003 + 1e-5);
                 assert_eq!(vals[2 * k], extra[2 * i] as f32 as f64);

@@ -13,7 +13,9 @@
 //! | `terrain.tif` | the DEM as intersected (float64 GeoTIFF, nodata −999999) |
 //! | `buildings.json` | the buildings and their faces as ECEF planes and polygons |
 //!
-//! LAS files are in WGS 84 / UTM (the zone of the scene origin), 0.1 mm resolution. Every file is
+//! LAS files are in WGS 84 / UTM (the zone of the scene origin), 0.1 mm resolution, with the ASPRS
+//! class of the surface hit ([`asprs_class`]: 2 ground, 6 building for roofs and walls) in both
+//! `truth.las` and `observed.las` (an observed point keeps the class of its pulse's true hit). Every file is
 //! written to a temporary name and renamed when complete. The pulse outputs are streamed chunk by
 //! chunk (bounded memory).
 
@@ -108,6 +110,15 @@ impl OutputSink {
     }
 }
 
+/// The ASPRS class of the surface a pulse hit (LAS 1.4 R15 Table 17): 2 ground for the terrain,
+/// 6 building for roofs and walls alike.
+pub fn asprs_class(s: SurfaceClass) -> u8 {
+    match s {
+        SurfaceClass::Ground => 2,
+        SurfaceClass::Roof | SurfaceClass::Wall => 6,
+    }
+}
+
 impl PulseSink for OutputSink {
     fn write(&mut self, records: &[PulseRecord]) -> Result<(), SimError> {
         self.scratch_m.clear();
@@ -129,6 +140,7 @@ impl PulseSink for OutputSink {
                 intensity: m.intensity,
                 return_number: 1,
                 point_source_id: r.strip,
+                classification: asprs_class(r.surface),
             };
             self.scratch_t.push(point(r.truth));
             if r.observed[0].is_finite() {

@@ -258,6 +258,7 @@ pub fn georeference(
                         intensity: r.intensity,
                         return_number: r.return_number,
                         point_source_id: r.strip,
+                        classification: 0,
                     })
                     .collect_into_vec(&mut buf);
                 if let Some(i) = buf.par_iter().position_first(|p| !p.xyz.iter().all(|v| v.is_finite())) {

@@ -364,3 +364,92 @@ fn geodetic_las_output_has_longitude_in_x() {
         assert!((p.xyz[1] - row[col(&h, "lat")]).abs() <= 0.5e-9 + 1e-12);
     }
 }
+
+/// A trajectory over a LAS file's points and times: 1 Hz, 3 km above their centroid, moving
+/// slowly north-east (recovery works for any geometry; the residuals are then large).
+fn trajectory_over(las: &Path, out: &Path) {
+    let mut r = alscal_formats::las_read::LasReader::open(las).unwrap();
+    let crs = r.crs().unwrap();
+    let mut pts = Vec::new();
+    let mut all = Vec::new();
+    while r.next_chunk(&mut pts, 10_000).unwrap() > 0 {
+        all.extend_from_slice(&pts);
+    }
+    let (t0, t1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+        (a.min(p.gps_time), b.max(p.gps_time))
+    });
+    let mut c = [0.0; 3];
+    for p in &all {
+        let e = crs.to_ecef(p.xyz).unwrap().to_array();
+        for k in 0..3 {
+            c[k] += e[k] / all.len() as f64;
+        }
+    }
+    let g = alscal_model::geodesy::ecef_to_geodetic(&alscal_model::frames::Vector::from_array(c));
+    let (lat, lon) = (g.lat.to_degrees(), g.lon.to_degrees());
+    let mut t = String::from("time,lat,lon,height,roll,pitch,heading\n");
+    let n = ((t1 - t0).ceil() as usize).max(1) + 2;
+    for i in 0..=n {
+        let s = i as f64 - 1.0;
+        t.push_str(&format!(
+            "{},{},{},{},1.0,-0.5,{}\n",
+            t0 + s,
+            lat + s * 1e-6,
+            lon + s * 1e-6,
+            g.height + 3000.0,
+            45.0 + 0.01 * s
+        ));
+    }
+    std::fs::write(out, t).unwrap();
+}
+
+#[test]
+fn las_output_keeps_the_input_crs_scale_offset_and_classes() {
+    // test1_4.las: a WKT VLR (NAD83(HARN) / New Mexico Central (ftUS) + NAVD88), copied verbatim;
+    // mvk-thin.las: GeoTIFF keys (EPSG:26995 in US survey feet), written as WKT in feet.
+    // The points are the input's: same integers (scale and offsets kept), same classes.
+    let dir = tempfile::tempdir().unwrap();
+    let system = synthetic(dir.path(), 400000.0).2;
+    for name in ["test1_4.las", "mvk-thin.las"] {
+        let input = repo().join("tests/data/las").join(name);
+        let traj = dir.path().join("over.csv");
+        trajectory_over(&input, &traj);
+        let out = dir.path().join(format!("m-{name}"));
+        ok(measurements(&input, &traj, &system, &out, &[]));
+        let read = |p: &Path| {
+            let mut r = alscal_formats::las_read::LasReader::open(p).unwrap();
+            let (mut all, mut extra, mut buf, mut e) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            while r.next_chunk_with_extra(&mut buf, &mut e, 4096).unwrap() > 0 {
+                all.extend_from_slice(&buf);
+                extra.extend_from_slice(&e);
+            }
+            (r, all, extra)
+        };
+        let (ri, pi, _) = read(&input);
+        let (ro, po, eo) = read(&out);
+        let (ci, co) = (ri.crs().unwrap(), ro.crs().unwrap());
+        assert_eq!(co.epsg, ci.epsg, "{name}");
+        assert_eq!(co.horizontal_unit.metres, ci.horizontal_unit.metres, "{name}");
+        assert_eq!(co.vertical_unit.metres, ci.vertical_unit.metres, "{name}");
+        assert_eq!(co.vertical_datum, ci.vertical_datum, "{name}");
+        assert_eq!(ro.info().scale, ri.info().scale, "{name}");
+        assert_eq!(ro.info().offset, ri.info().offset, "{name}");
+        // The times are the input's, on its scale (test1_4: adjusted standard; mvk-thin: week).
+        assert_eq!(ro.info().time_scale, ri.info().time_scale, "{name}");
+        assert_eq!(po.len(), pi.len());
+        for (a, b) in pi.iter().zip(&po) {
+            assert_eq!(a.xyz, b.xyz, "{name}");
+            assert_eq!(a.gps_time, b.gps_time);
+            assert_eq!(a.classification, b.classification);
+            assert_eq!(a.point_source_id, b.point_source_id);
+        }
+        // The recovered measurements are those of the CSV output of the same run.
+        let csv = dir.path().join("m.csv");
+        ok(measurements(&input, &traj, &system, &csv, &[]));
+        let (h, rows) = read_csv(&csv);
+        for (i, row) in rows.iter().enumerate() {
+            assert_eq!(eo[3 * i], row[col(&h, "range")]);
+            assert_eq!(eo[3 * i + 2], row[col(&h, "out_of_plane")]);
+        }
+    }
+}

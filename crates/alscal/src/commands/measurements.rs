@@ -4,7 +4,7 @@
 
 use alscal_formats::crs::CrsRequest;
 use alscal_formats::gpstime::{convert, TimeScale};
-use alscal_formats::las::{ExtraField, ExtraType, LasPoint, LasWriter};
+use alscal_formats::las::{ExtraField, ExtraType, LasPoint, LasWriter, OutputCrs};
 use alscal_formats::las_read::{LasReader, LasRecord};
 use alscal_formats::measurements::{is_binary, Columns, MeasurementRecord, MeasurementWriter};
 use alscal_formats::system::read_system;
@@ -39,9 +39,11 @@ pub struct MeasurementsArgs {
     pub system: PathBuf,
     /// Output measurements: .csv (time,range,scan_angle,intensity,return_number,strip,out_of_plane;
     /// s, m, deg, -, -, point source id, m), .alsm (binary, docs/formats.md; no out-of-plane
-    /// column), or .las/.laz: the points themselves (LAS 1.4 point format 6, WGS 84 / UTM of the
-    /// first point, GPS time, scan angle, intensity, return number and point source id kept) with
-    /// extra bytes `range` (m), `recovered_scan_angle` (deg) and `out_of_plane` (m).
+    /// column), or .las/.laz: the points themselves (LAS 1.4 point format 6 in the input's CRS,
+    /// scale and offsets, coordinates unchanged; GPS time, scan angle, intensity, return number,
+    /// classification and point source id kept) with extra bytes `range` (m),
+    /// `recovered_scan_angle` (deg) and `out_of_plane` (m). An input CRS that cannot be written
+    /// as WKT falls back to WGS 84 / UTM of the first point, with a warning.
     #[arg(long, value_name = "FILE")]
     pub output: PathBuf,
     /// GPS week of the survey, needed when the LAS times and the trajectory times are on
@@ -88,6 +90,33 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
         );
     }
     let crs = reader.crs()?;
+    // The LAS output keeps the input's CRS: its own WKT VLR verbatim, else a WKT written from the
+    // GeoTIFF keys; failing that (a user-defined vertical CRS), WGS 84 / UTM with a warning.
+    let las_crs: Option<OutputCrs> = if !las_out {
+        None
+    } else {
+        let wkt = match reader.header().get_wkt_crs_bytes() {
+            Some(b) => Ok(String::from_utf8_lossy(b).trim_end_matches('\0').to_string()),
+            None => crs.output_wkt(),
+        };
+        match wkt {
+            Ok(wkt) => Some(OutputCrs {
+                wkt,
+                scale: info.scale,
+                epsg: crs.epsg,
+                offset: Some(info.offset),
+            }),
+            Err(e) => {
+                eprintln!(
+                    "warning: {}: the input CRS cannot be written to {} ({e}); writing WGS 84 / UTM \
+                     (zone of the first point, ellipsoidal heights in metres) instead",
+                    a.las.display(),
+                    a.output.display()
+                );
+                None
+            }
+        }
+    };
     let (t0, t1) = trajectory.span();
     let traj_scale = TimeScale::guess_from_times(t0, t1);
     let las_scale = info.time_scale;
@@ -221,11 +250,21 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
             Sink::Meas(w) if binary => w.write(&out[..n])?,
             Sink::Meas(w) => w.write_with_extra(&out[..n], &oop[..n])?,
             Sink::Las(w, buf, extra) => {
-                let c = *out_crs.get_or_insert_with(|| CrsRequest::Utm(None).resolve(&Vector::from_array(ecef[0])));
+                // `None`: the UTM fallback, zone of the first point.
+                let utm = match las_crs {
+                    Some(_) => None,
+                    None => Some(
+                        *out_crs.get_or_insert_with(|| CrsRequest::Utm(None).resolve(&Vector::from_array(ecef[0]))),
+                    ),
+                };
                 if w.is_none() {
                     *w = Some(LasWriter::create_with(
                         &a.output,
-                        c.into(),
+                        match (&las_crs, utm) {
+                            (Some(c), _) => c.clone(),
+                            (None, Some(u)) => u.into(),
+                            (None, None) => unreachable!("one of the two is set"),
+                        },
                         vec![
                             ExtraField::new("range", ExtraType::F64, "recovered range, m"),
                             ExtraField::new("recovered_scan_angle", ExtraType::F64, "recovered scan angle, deg"),
@@ -237,12 +276,16 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
                     .par_iter()
                     .zip(ecef[..n].par_iter())
                     .map(|(p, e)| LasPoint {
-                        xyz: c.coordinates(&Vector::from_array(*e)),
+                        xyz: match utm {
+                            Some(c) => c.coordinates(&Vector::from_array(*e)),
+                            None => p.xyz,
+                        },
                         gps_time: p.gps_time,
                         scan_angle_deg: p.scan_angle_deg,
                         intensity: p.intensity,
                         return_number: p.return_number,
                         point_source_id: p.point_source_id,
+                        classification: p.classification,
                     })
                     .collect_into_vec(buf);
                 extra.clear();
@@ -261,9 +304,12 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
     let count = match sink {
         Sink::Meas(w) => w.finish().with_context(|| a.output.display().to_string())?,
         Sink::Las(Some(w), ..) => w.finish()?,
-        Sink::Las(None, ..) => {
-            LasWriter::create(&a.output, CrsRequest::Utm(None).resolve(&Geodetic::default().to_ecef()))?.finish()?
-        }
+        Sink::Las(None, ..) => match las_crs {
+            Some(c) => LasWriter::create_with(&a.output, c, Vec::new())?.finish()?,
+            None => {
+                LasWriter::create(&a.output, CrsRequest::Utm(None).resolve(&Geodetic::default().to_ecef()))?.finish()?
+            }
+        },
     };
     if !a.quiet {
         if count == 0 {

@@ -256,6 +256,7 @@ fn write_las_chunk(
             intensity: *intensity,
             return_number: *ret,
             point_source_id: *strip,
+            classification: 0,
         })
         .collect_into_vec(points);
     extra.clear();
