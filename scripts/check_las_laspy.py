@@ -56,7 +56,40 @@ for ext in ["las", "laz"]:
     meas = m
     # LAS 1.4 stores the scan angle in steps of 0.006 degrees: half a step is 0.003.
     assert np.max(np.abs(np.asarray(f.scan_angle) * 0.006 - meas["scan_angle"])) <= 0.003 + 1e-9
+    # Georeferenced points are not classified: ASPRS class 0 (created, never classified).
+    assert np.all(np.asarray(f.classification) == 0)
     crs = f.header.parse_crs()
     assert crs is not None and crs.to_epsg() == 32611, crs
     print(f"laspy reads p.{ext}: {len(f.points)} points, coordinates within 0.05 mm of the CSV, "
           f"attributes identical, CRS EPSG:{crs.to_epsg()}")
+
+# The simulator's truth.las and observed.las carry ASPRS classes: 2 ground, 6 building (roofs and
+# walls), counted as summary.json counts the hits (the reduced scenario of crates/alscal/tests/cli_simulate.rs).
+import json
+open(f"{d}/sim.toml", "w").write("""[flight]
+height = 250.0
+run_in = 100.0
+[flight.area]
+length = 100.0
+width = 400.0
+cross_height = 350.0
+[buildings]
+count = 20
+area = [300.0, 300.0]
+[scanner]
+pulse_rate = 10000.0
+""")
+sim = subprocess.run([exe, "simulate", "--scenario", f"{d}/sim.toml", "--output", f"{d}/sim", "--quiet"])
+if sim.returncode == 0:
+    summary = json.load(open(f"{d}/sim/summary.json"))
+    t = laspy.read(f"{d}/sim/truth.las")
+    c = np.asarray(t.classification)
+    assert np.count_nonzero(c == 2) == summary["terrain_hits"], (np.count_nonzero(c == 2), summary)
+    assert np.count_nonzero(c == 6) == summary["roof_hits"] + summary["wall_hits"]
+    assert len(c) == summary["hits"]
+    o = laspy.read(f"{d}/sim/observed.las")
+    assert np.array_equal(np.asarray(o.classification), c)
+    print(f"laspy reads truth.las: classes 2 ({np.count_nonzero(c == 2)}) and 6 ({np.count_nonzero(c == 6)}) "
+          f"as summary.json counts terrain and roof + wall hits")
+else:
+    sys.exit("alscal simulate failed on the small scenario")

@@ -89,6 +89,37 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
     assert!(hits > 50_000, "{hits}");
     assert!(summary["roof_hits"].as_u64().unwrap() > 0);
 
+    // ASPRS classes: 2 ground for terrain hits, 6 building for roof and wall hits, in truth.las
+    // point by point as truth.csv names the surface, and counted as the summary counts the hits;
+    // observed.las carries its pulses' classes.
+    let classes = |p: &Path| {
+        let mut r = alscal_formats::las_read::LasReader::open(p).unwrap();
+        let (mut all, mut buf) = (Vec::new(), Vec::new());
+        while r.next_chunk(&mut buf, 1 << 16).unwrap() > 0 {
+            all.extend(buf.iter().map(|q| q.classification));
+        }
+        all
+    };
+    let truth_classes = classes(&dir.join("truth.las"));
+    let surfaces = read_csv(&dir.join("truth.csv"));
+    assert_eq!(truth_classes.len(), surfaces.len());
+    for (c, row) in truth_classes.iter().zip(&surfaces) {
+        let expected = match row.last().unwrap().as_str() {
+            "ground" => 2,
+            "roof" | "wall" => 6,
+            other => panic!("surface {other}"),
+        };
+        assert_eq!(*c, expected);
+    }
+    let count = |v: &[u8], c: u8| v.iter().filter(|&&k| k == c).count() as u64;
+    let n = |k: &str| summary[k].as_u64().unwrap();
+    assert_eq!(count(&truth_classes, 2), n("terrain_hits"));
+    assert_eq!(count(&truth_classes, 6), n("roof_hits") + n("wall_hits"));
+    assert_eq!(count(&truth_classes, 2) + count(&truth_classes, 6), hits);
+    let observed_classes = classes(&dir.join("observed.las"));
+    assert_eq!(observed_classes.len(), truth_classes.len());
+    assert_eq!(observed_classes, truth_classes);
+
     // Consistency through the georef command: the truth-rate navigation trajectory (the contract)
     // and, with the noise off, the recorded 200 Hz SBET too (its interpolation error is tens of
     // micrometres) + measurements + truth.toml give the true points (ECEF in truth.csv) to 1 mm.
