@@ -453,3 +453,47 @@ fn las_output_keeps_the_input_crs_scale_offset_and_classes() {
         }
     }
 }
+
+#[test]
+fn unwritable_input_crs_falls_back_to_utm_with_a_warning() {
+    // leeward's points.las with its ProjLinearUnitsGeoKey (3076 = metre) turned into a
+    // user-defined VerticalCSTypeGeoKey (4096 = 32767): readable (heights taken as ellipsoidal
+    // metres), but the vertical CRS cannot be named in a WKT. The LAS output says so and is
+    // written in WGS 84 / UTM instead, never labelled with a guess.
+    let dir = tempfile::tempdir().unwrap();
+    let d = repo().join("tests/data/leeward");
+    let mut bytes = std::fs::read(d.join("points.las")).unwrap();
+    let key = |id: u16, v: u16| [id, 0, 1, v].iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let (from, to) = (key(3076, 9001), key(4096, 32767));
+    let at = bytes.windows(8).position(|w| w == from.as_slice()).unwrap();
+    bytes[at..at + 8].copy_from_slice(&to);
+    let las = dir.path().join("uservert.las");
+    std::fs::write(&las, bytes).unwrap();
+    let out = dir.path().join("m.las");
+    let o = ok(measurements(
+        &las,
+        &d.join("sbet.out"),
+        &d.join("system.toml"),
+        &out,
+        &[],
+    ));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("warning") && e.contains("uservert.las") && e.contains("WGS 84 / UTM"),
+        "{e}"
+    );
+    let mut r = alscal_formats::las_read::LasReader::open(&out).unwrap();
+    assert_eq!(r.crs().unwrap().epsg, 32611);
+    let mut src = alscal_formats::las_read::LasReader::open(d.join("points.las")).unwrap();
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    src.next_chunk(&mut a, 2000).unwrap();
+    r.next_chunk(&mut b, 2000).unwrap();
+    assert_eq!(a.len(), b.len());
+    for (p, q) in a.iter().zip(&b) {
+        // The input is WGS 84 / UTM 11N already: UTM → ECEF → UTM is sub-micrometre, then the
+        // 0.1 mm output scale rounds by at most 0.05 mm.
+        for k in 0..3 {
+            assert!((p.xyz[k] - q.xyz[k]).abs() <= 0.5e-4 + 1e-6);
+        }
+    }
+}
