@@ -71,8 +71,11 @@ for name, crs_in, unit in [("mvk-thin.las", CRS.from_epsg(26995), FT), ("test1_4
     else:
         # EPSG:26995's definition with the unit changed to feet (PROJ no longer equates it with
         # EPSG:26995, which is in metres: the AUTHORITY is what the file's GeoTIFF keys said).
+        # The GeoTIFF VerticalCitationGeoKey's words name the vertical part (feet too).
+        assert out_crs.is_compound and out_crs.name == "NAD83 / Mississippi West + NAVD88 - Geoid03 (Feet)", out_crs
+        out_crs = out_crs.sub_crs_list[0]
         assert out_crs.name == "NAD83 / Mississippi West", out_crs
-        assert [a.unit_name for a in out_crs.axis_info] == ["US survey foot"] * 2, out_crs.axis_info
+        assert [a.unit_name for a in f.header.parse_crs().axis_info] == ["US survey foot"] * 3
     # pyproj places the output's (x, y) with the output's CRS where EPSG:26995 (or the input's
     # WKT) places the input's coordinates converted to metres: within 1e-9 degree (0.1 mm).
     x, y = np.asarray(f.x), np.asarray(f.y)

@@ -337,6 +337,10 @@ pub struct PointCrs {
     pub vertical_datum: Option<String>,
     /// The PROJ.4 definition used (projected CRSs).
     pub proj4: Option<String>,
+    /// The file's own words for its heights when it names no vertical CRS by code: the GeoTIFF
+    /// `VerticalCitationGeoKey` (4097), e.g. "NAVD88 - Geoid03 (Feet)" in `mvk-thin.las`.
+    /// Reported, and written into output WKT as the vertical CRS's name; not interpreted.
+    pub vertical_citation: Option<String>,
 }
 
 fn crs_err(msg: impl Into<String>) -> String {
@@ -363,6 +367,7 @@ impl PointCrs {
                 vertical_unit_stated,
                 vertical_datum: None,
                 proj4: None,
+                vertical_citation: None,
             })
         };
         let is_metre = linear.as_ref().map(|u| (u.metres - 1.0).abs() < 1e-15).unwrap_or(true);
@@ -440,6 +445,7 @@ impl PointCrs {
             vertical_unit_stated,
             vertical_datum: None,
             proj4: Some(proj4),
+            vertical_citation: None,
         })
     }
 
@@ -676,10 +682,13 @@ impl PointCrs {
     ///   `false_easting` / `false_northing` are converted to that unit (WKT 1 states them in the
     ///   CRS's unit);
     /// - a `VERTCS` in a `COMPD_CS` when the file names a vertical CRS (by its EPSG code, with
-    ///   `VERT_DATUM` type 2005, orthometric) or states a vertical unit other than the horizontal
-    ///   one (then an ellipsoidal height, datum type 2002, which is how alscal reads unnamed heights).
+    ///   `VERT_DATUM` type 2005, geoid-model derived, as GDAL writes EPSG vertical CRSs), cites one
+    ///   ([`PointCrs::vertical_citation`]: that text as its name, datum type 2000, other, not
+    ///   interpreted) or states a vertical unit other than the horizontal one (then an ellipsoidal
+    ///   height, datum type 2002, which is how alscal reads unnamed heights).
     ///
-    /// A user-defined vertical CRS (GeoTIFF key 4096 = 32767) cannot be named: an error.
+    /// A user-defined vertical CRS (GeoTIFF key 4096 = 32767) without a citation cannot be named:
+    /// an error.
     pub fn output_wkt(&self) -> Result<String, String> {
         let horizontal = match &self.kind {
             PointKind::Projected { .. } => {
@@ -709,32 +718,48 @@ impl PointCrs {
             _ => self.wkt(),
         };
         let other_unit = (self.vertical_unit.metres - self.horizontal_unit.metres).abs() > 1e-15;
-        let vertical = match self.vertical_datum.as_deref() {
-            None if !other_unit => return Ok(horizontal),
-            None => format!(
-                "VERTCS[\"ellipsoidal height ({})\",VERT_DATUM[\"Ellipsoid\",2002],{},AXIS[\"Up\",UP]]",
-                self.vertical_unit.name,
-                unit_node(&self.vertical_unit)
-            ),
-            Some(v) => {
-                let code = v
-                    .strip_prefix("EPSG:")
-                    .and_then(|c| c.split_whitespace().next())
-                    .and_then(|c| c.parse::<u32>().ok())
-                    .ok_or_else(|| format!("the vertical CRS ({v}) has no EPSG code to write"))?;
-                let name = v.strip_prefix("EPSG:").unwrap_or(v).trim();
+        let quote = |t: &str| t.replace('"', "\"\"");
+        let code = self.vertical_datum.as_deref().and_then(|v| {
+            v.strip_prefix("EPSG:")
+                .and_then(|c| c.split_whitespace().next())
+                .and_then(|c| c.parse::<u32>().ok())
+        });
+        let vertical = match (code, self.vertical_citation.as_deref(), self.vertical_datum.as_deref()) {
+            // An EPSG vertical CRS: its code, named by the file's citation or its own name.
+            (Some(code), citation, Some(v)) => {
+                let own = v.strip_prefix("EPSG:").unwrap_or(v).trim();
                 format!(
                     "VERTCS[\"{}\",VERT_DATUM[\"unknown\",2005],{},AXIS[\"Gravity-related height\",UP],{}]",
-                    name.replace('"', "\"\""),
+                    quote(citation.unwrap_or(own)),
                     unit_node(&self.vertical_unit),
                     wkt::Node::authority(code)
                 )
             }
+            // The file's citation, as its name, with no interpretation (datum type 2000, other).
+            (None, Some(c), _) => format!(
+                "VERTCS[\"{}\",VERT_DATUM[\"{}\",2000],{},AXIS[\"Up\",UP]]",
+                quote(c),
+                quote(c),
+                unit_node(&self.vertical_unit)
+            ),
+            (None, None, Some(v)) => return Err(format!("the vertical CRS ({v}) has no EPSG code to write")),
+            (_, None, None) if !other_unit => return Ok(horizontal),
+            (_, None, None) => format!(
+                "VERTCS[\"ellipsoidal height ({})\",VERT_DATUM[\"Ellipsoid\",2002],{},AXIS[\"Up\",UP]]",
+                self.vertical_unit.name,
+                unit_node(&self.vertical_unit)
+            ),
+            (Some(_), _, None) => unreachable!("a code comes from a vertical CRS"),
         };
         Ok(format!(
             "COMPD_CS[\"{} + {}\",{horizontal},{vertical}]",
-            self.name.replace('"', "\"\""),
-            self.vertical_datum.as_deref().unwrap_or("ellipsoidal height")
+            quote(&self.name),
+            quote(
+                self.vertical_citation
+                    .as_deref()
+                    .or(self.vertical_datum.as_deref())
+                    .unwrap_or("ellipsoidal height")
+            )
         ))
     }
 }
@@ -1076,6 +1101,12 @@ mod tests {
         let back = PointCrs::from_wkt(&w).unwrap();
         assert!(matches!(back.kind, PointKind::Utm(_)));
         assert_eq!(back.vertical_unit.metres, US_SURVEY_FOOT);
+        // A cited vertical CRS (mvk-thin.las's VerticalCitationGeoKey) is written under its name.
+        let mut c = PointCrs::from_geotiff_keys(&[(1024, 1), (2048, 4269), (3072, 26995), (3076, 9003)]).unwrap();
+        c.vertical_citation = Some("NAVD88 - Geoid03 (Feet)".into());
+        let back = PointCrs::from_wkt(&c.output_wkt().unwrap()).unwrap();
+        assert_eq!(back.vertical_datum.as_deref(), Some("NAVD88 - Geoid03 (Feet)"));
+        assert_eq!((back.epsg, back.horizontal_unit.metres), (26995, US_SURVEY_FOOT));
         // A user-defined vertical CRS cannot be named: an error, for the caller to report.
         let keys = [(1024, 1), (3072, 32611), (4096, 32767)];
         let e = PointCrs::from_geotiff_keys(&keys).unwrap().output_wkt().unwrap_err();

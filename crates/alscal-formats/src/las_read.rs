@@ -179,7 +179,18 @@ pub fn header_crs(header: &las::Header) -> std::result::Result<PointCrs, String>
                     _ => None,
                 })
                 .collect();
-            PointCrs::from_geotiff_keys_and_doubles(&keys, &doubles).map_err(|e| format!("GeoTIFF keys: {e}"))
+            let mut crs =
+                PointCrs::from_geotiff_keys_and_doubles(&keys, &doubles).map_err(|e| format!("GeoTIFF keys: {e}"))?;
+            // VerticalCitationGeoKey (4097): the file's words for its heights ("NAVD88 - Geoid03
+            // (Feet)" in mvk-thin.las); GeoTIFF ASCII values end in '|'. "unknown" says nothing.
+            crs.vertical_citation = g.entries.iter().find_map(|e| match &e.data {
+                las::crs::GeoTiffData::String(t) if e.id == 4097 => {
+                    let t = t.trim_end_matches(['|', '\0']).trim();
+                    (!t.is_empty() && !t.eq_ignore_ascii_case("unknown")).then(|| t.to_string())
+                }
+                _ => None,
+            });
+            Ok(crs)
         }
         Ok(None) => Err("the file has no CRS (neither a WKT nor a GeoTIFF-key VLR)".into()),
         Err(e) => Err(format!("bad GeoTIFF-key VLR: {e}")),

@@ -73,10 +73,35 @@ fn las_files_are_described_as_their_sources_state() {
         (Some(-30.0), Some(29.0))
     );
     let (t0, t1) = (
-        v["gps_time"]["first"].as_f64().unwrap(),
-        v["gps_time"]["last"].as_f64().unwrap(),
+        v["gps_time"]["min"].as_f64().unwrap(),
+        v["gps_time"]["max"].as_f64().unwrap(),
     );
     assert!(t0 >= 400825.0 && t1 <= 400826.0);
+    // As laspy reads it: the points are not in time order; the first point is issue 5's
+    // 400825.80571932, the earliest time 400825.10568986 and the latest 400825.89946538.
+    // (alscal prints the shortest round-trip decimals; serde_json's default parser, used here,
+    // may land one ulp (6e-11 s at 4e5 s) off them: 1e-9 s.)
+    let near = |k: &str, t: f64| (v["gps_time"][k].as_f64().unwrap() - t).abs() < 1e-9;
+    assert!(near("first_point", 400825.80571932) && near("last_point", 400825.12360973004));
+    assert!(near("min", 400825.10568986) && near("max", 400825.89946538));
+    // mvk-thin.las cites its heights' datum in VerticalCitationGeoKey (no VerticalCSTypeGeoKey).
+    let v = info("tests/data/las/mvk-thin.las");
+    assert_eq!(v["crs"]["vertical_citation"], "NAVD88 - Geoid03 (Feet)");
+    assert!(v["crs"]["vertical_datum"].is_null());
+    let v = info("tests/data/las/32-1-472-150-76.laz");
+    assert_eq!(v["crs"]["vertical_datum"], "EPSG:5941");
+    assert_eq!(v["crs"]["vertical_citation"], "NN2000");
+    // The human text keeps a LAS scale's digits (test1_4.las: 1.16451354e-6 ft, laspy's value).
+    let o = Command::new(env!("CARGO_BIN_EXE_alscal"))
+        .arg("info")
+        .arg(repo().join("tests/data/las/test1_4.las"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("scale: [0.00000116451354, 0.000001164510015, 0.000001003143236]"),
+        "{text}"
+    );
     let v = info("tests/data/las/formats/nocrs.las");
     assert!(v["crs"]["error"].as_str().unwrap().contains("no CRS"));
     let v = info("tests/data/leeward/points_ecef.las");

@@ -431,7 +431,12 @@ fn las_output_keeps_the_input_crs_scale_offset_and_classes() {
         assert_eq!(co.epsg, ci.epsg, "{name}");
         assert_eq!(co.horizontal_unit.metres, ci.horizontal_unit.metres, "{name}");
         assert_eq!(co.vertical_unit.metres, ci.vertical_unit.metres, "{name}");
-        assert_eq!(co.vertical_datum, ci.vertical_datum, "{name}");
+        // mvk-thin.las cites NAVD88 in its GeoTIFF keys: the output WKT names it.
+        assert_eq!(
+            co.vertical_datum.as_deref(),
+            ci.vertical_datum.as_deref().or(ci.vertical_citation.as_deref()),
+            "{name}"
+        );
         assert_eq!(ro.info().scale, ri.info().scale, "{name}");
         assert_eq!(ro.info().offset, ri.info().offset, "{name}");
         // The times are the input's, on its scale (test1_4: adjusted standard; mvk-thin: week).

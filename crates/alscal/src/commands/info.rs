@@ -128,6 +128,8 @@ fn las(path: &Path) -> Result<Value> {
     let info = r.info().clone();
     let mut buf = Vec::new();
     let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    // Times of the first and last point in file order (not the earliest and latest).
+    let (mut tfirst, mut tlast) = (None, None);
     let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
@@ -138,6 +140,8 @@ fn las(path: &Path) -> Result<Value> {
             if p.gps_time.is_finite() {
                 tmin = tmin.min(p.gps_time);
                 tmax = tmax.max(p.gps_time);
+                tfirst.get_or_insert(p.gps_time);
+                tlast = Some(p.gps_time);
             }
             amin = amin.min(p.scan_angle_deg);
             amax = amax.max(p.scan_angle_deg);
@@ -157,6 +161,7 @@ fn las(path: &Path) -> Result<Value> {
             "vertical_unit": c.vertical_unit.name,
             "vertical_unit_stated": c.vertical_unit_stated,
             "vertical_datum": c.vertical_datum,
+            "vertical_citation": c.vertical_citation,
             "heights": "treated as ellipsoidal (no geoid model is applied)",
         }),
         Err(e) => json!({ "error": e }),
@@ -179,7 +184,26 @@ fn las(path: &Path) -> Result<Value> {
         "generating_software": info.generating_software,
     });
     v["gps_time"] = if info.has_gps_time && tmin.is_finite() {
-        let mut t = time_json(info.time_scale, tmin, tmax);
+        // Points are rarely in time order (a LAS file is often tiled or sorted by return):
+        // the span is from the earliest to the latest time, and the first and last points' times
+        // are given apart.
+        let mut t = json!({
+            "scale": info.time_scale,
+            "min": tmin,
+            "max": tmax,
+            "span_s": tmax - tmin,
+            "first_point": tfirst,
+            "last_point": tlast,
+        });
+        if info.time_scale == TimeScale::AdjustedStandard {
+            let (week, sow) = adjusted_to_week_seconds(tmin);
+            let (week_max, _) = adjusted_to_week_seconds(tmax);
+            t["gps_week"] = json!(week);
+            t["min_seconds_of_week"] = json!(sow);
+            if week_max != week {
+                t["gps_week_of_max"] = json!(week_max);
+            }
+        }
         // The global-encoding bit is sometimes wrong: say so when the times contradict it.
         let looks = TimeScale::guess_from_times(tmin, tmax);
         if looks != info.time_scale {
@@ -415,7 +439,18 @@ fn scalar(v: &Value) -> String {
         Value::Null => "-".into(),
         Value::Array(a) => format!("[{}]", a.iter().map(scalar).collect::<Vec<_>>().join(", ")),
         Value::Number(n) => match n.as_f64() {
-            Some(f) if n.is_f64() => format!("{}", (f * 1e6).round() / 1e6),
+            Some(f) if n.is_f64() => {
+                // Six decimals, unless that loses the value's own digits (a LAS scale of
+                // 1.16451354e-6 is not "0.000001"); no negative zero.
+                let r = (f * 1e6).round() / 1e6;
+                if f != 0.0 && ((r - f) / f).abs() > 1e-9 && f.abs() < 1.0 {
+                    format!("{f}")
+                } else if r == 0.0 {
+                    "0".into()
+                } else {
+                    format!("{r}")
+                }
+            }
             _ => n.to_string(),
         },
         other => other.to_string(),
