@@ -440,10 +440,11 @@ fn scalar(v: &Value) -> String {
         Value::Array(a) => format!("[{}]", a.iter().map(scalar).collect::<Vec<_>>().join(", ")),
         Value::Number(n) => match n.as_f64() {
             Some(f) if n.is_f64() => {
-                // Six decimals, unless that loses the value's own digits (a LAS scale of
-                // 1.16451354e-6 is not "0.000001"); no negative zero.
+                // Six decimals, except below 1e-3, where they would swallow the value's own digits
+                // (a LAS scale of 1.16451354e-6 is not "0.000001"): shortest round trip there.
+                // No negative zero.
                 let r = (f * 1e6).round() / 1e6;
-                if f != 0.0 && ((r - f) / f).abs() > 1e-9 && f.abs() < 1.0 {
+                if f != 0.0 && f.abs() < 1e-3 {
                     format!("{f}")
                 } else if r == 0.0 {
                     "0".into()

@@ -134,7 +134,7 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
     let binary = is_binary(&a.output);
     enum Sink {
         Meas(MeasurementWriter),
-        Las(Option<LasWriter>, Vec<LasPoint>, Vec<f64>),
+        Las(Option<Box<LasWriter>>, Vec<LasPoint>, Vec<f64>),
     }
     let mut sink = if las_out {
         Sink::Las(None, Vec::new(), Vec::new())
@@ -258,7 +258,7 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
                     ),
                 };
                 if w.is_none() {
-                    *w = Some(LasWriter::create_with(
+                    *w = Some(Box::new(LasWriter::create_with(
                         &a.output,
                         match (&las_crs, utm) {
                             (Some(c), _) => c.clone(),
@@ -270,7 +270,7 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
                             ExtraField::new("recovered_scan_angle", ExtraType::F64, "recovered scan angle, deg"),
                             ExtraField::new("out_of_plane", ExtraType::F64, "out-of-plane residual, m"),
                         ],
-                    )?);
+                    )?));
                 }
                 points[..n]
                     .par_iter()
