@@ -200,6 +200,7 @@ pub struct LasWriter {
     transforms: [Transform; 3],
     bytes: Vec<u8>,
     count: u64,
+    adjusted_time: Option<bool>,
 }
 
 impl std::fmt::Debug for LasWriter {
@@ -261,6 +262,7 @@ impl LasWriter {
             }; 3],
             bytes: Vec::new(),
             count: 0,
+            adjusted_time: None,
         })
     }
 
@@ -306,9 +308,11 @@ impl LasWriter {
         b.generating_software = format!("alscal {}", env!("CARGO_PKG_VERSION"));
         b.system_identifier = "alscal georeferencing".into();
         // Seconds of the GPS week are below 604 800; adjusted standard GPS time (GPS − 1e9) is larger in magnitude.
-        b.gps_time_type = match first {
-            Some(p) if !(0.0..=604_800.0).contains(&p.gps_time) => GpsTimeType::Standard,
-            _ => GpsTimeType::Week,
+        b.gps_time_type = match (self.adjusted_time, first) {
+            (Some(true), _) => GpsTimeType::Standard,
+            (Some(false), _) => GpsTimeType::Week,
+            (None, Some(p)) if !(0.0..=604_800.0).contains(&p.gps_time) => GpsTimeType::Standard,
+            (None, _) => GpsTimeType::Week,
         };
         let mut header = b
             .into_header()
@@ -322,6 +326,14 @@ impl LasWriter {
             .map_err(|e| FormatError::invalid(&self.path, e.to_string()))?;
         self.writer = Some(w);
         Ok(())
+    }
+
+    /// States the time scale of the GPS times (global-encoding bit 0: adjusted standard GPS time
+    /// if `adjusted`, else seconds of the GPS week) instead of guessing it from the first time;
+    /// call before the first write (e.g. with an input LAS file's own scale when its times are
+    /// copied).
+    pub fn set_adjusted_standard_time(&mut self, adjusted: bool) {
+        self.adjusted_time = Some(adjusted);
     }
 
     /// The declared extra-bytes fields.

@@ -96,3 +96,29 @@ fn bad_extra_fields_are_refused() {
         .to_string();
     assert!(e.contains("1 extra values for 2 points"), "{e}");
 }
+
+#[test]
+fn stated_time_scale_wins_over_the_guess() {
+    // 300 000 s looks like seconds of the week, but adjusted standard GPS time takes that value
+    // in September 2011: a writer told the scale must not guess it.
+    let dir = tempfile::tempdir().unwrap();
+    let p = LasPoint {
+        xyz: [320000.0, 4181000.0, 2500.0],
+        gps_time: 300000.0,
+        ..Default::default()
+    };
+    for (adjusted, scale) in [
+        (Some(true), alscal_formats::gpstime::TimeScale::AdjustedStandard),
+        (Some(false), alscal_formats::gpstime::TimeScale::WeekSeconds),
+        (None, alscal_formats::gpstime::TimeScale::WeekSeconds),
+    ] {
+        let path = dir.path().join("t.las");
+        let mut w = LasWriter::create(&path, Crs::Utm(UtmZone { zone: 11, north: true })).unwrap();
+        if let Some(a) = adjusted {
+            w.set_adjusted_standard_time(a);
+        }
+        w.write(&[p]).unwrap();
+        w.finish().unwrap();
+        assert_eq!(LasReader::open(&path).unwrap().info().time_scale, scale, "{adjusted:?}");
+    }
+}

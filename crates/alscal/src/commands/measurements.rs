@@ -271,6 +271,10 @@ pub fn run(a: MeasurementsArgs) -> Result<()> {
                             ExtraField::new("out_of_plane", ExtraType::F64, "out-of-plane residual, m"),
                         ],
                     )?));
+                    // The times are the input's: so is their scale.
+                    if let Some(w) = w.as_mut() {
+                        w.set_adjusted_standard_time(las_scale == TimeScale::AdjustedStandard);
+                    }
                 }
                 points[..n]
                     .par_iter()
