@@ -22,6 +22,7 @@ fn extra_bytes_flight_lines_and_scan_angles_round_trip() {
             intensity: (i * 7 % 65536) as u16,
             return_number: (i % 5 + 1) as u8,
             point_source_id: (i / 2500) as u16 + 100,
+            classification: [0u8, 1, 2, 6, 7, 9][i % 6],
         })
         .collect();
     let extra: Vec<f64> = (0..pts.len())
@@ -55,6 +56,7 @@ fn extra_bytes_flight_lines_and_scan_angles_round_trip() {
                 assert_eq!(p.point_source_id, q.point_source_id);
                 assert_eq!(p.intensity, q.intensity);
                 assert_eq!(p.return_number, q.return_number);
+                assert_eq!(p.classification, q.classification);
                 // 0.006° steps; read back in f32.
                 assert!((p.scan_angle_deg - q.scan_angle_deg).abs() <= 0.003 + 1e-5);
                 assert_eq!(vals[2 * k], extra[2 * i] as f32 as f64);
@@ -93,4 +95,30 @@ fn bad_extra_fields_are_refused() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("1 extra values for 2 points"), "{e}");
+}
+
+#[test]
+fn stated_time_scale_wins_over_the_guess() {
+    // 300 000 s looks like seconds of the week, but adjusted standard GPS time takes that value
+    // in September 2011: a writer told the scale must not guess it.
+    let dir = tempfile::tempdir().unwrap();
+    let p = LasPoint {
+        xyz: [320000.0, 4181000.0, 2500.0],
+        gps_time: 300000.0,
+        ..Default::default()
+    };
+    for (adjusted, scale) in [
+        (Some(true), alscal_formats::gpstime::TimeScale::AdjustedStandard),
+        (Some(false), alscal_formats::gpstime::TimeScale::WeekSeconds),
+        (None, alscal_formats::gpstime::TimeScale::WeekSeconds),
+    ] {
+        let path = dir.path().join("t.las");
+        let mut w = LasWriter::create(&path, Crs::Utm(UtmZone { zone: 11, north: true })).unwrap();
+        if let Some(a) = adjusted {
+            w.set_adjusted_standard_time(a);
+        }
+        w.write(&[p]).unwrap();
+        w.finish().unwrap();
+        assert_eq!(LasReader::open(&path).unwrap().info().time_scale, scale, "{adjusted:?}");
+    }
 }
