@@ -2,7 +2,7 @@
 """Reads LAS/LAZ written by `alscal measurements` (with extra bytes) with laspy and checks it
 against the input file and alscal's CSV output of the same run: coordinates, GPS time,
 intensity, return number, point source id (flight line), scan angle, and the extra bytes
-range / recovered_scan_angle / out_of_plane. Then the CRS is kept: mvk-thin.las (GeoTIFF keys,
+range / recovered_scan_angle / out_of_plane / along_angle. Then the CRS is kept: mvk-thin.las (GeoTIFF keys,
 EPSG:26995 in US survey feet) and test1_4.las (WKT, EPSG:2903 + NAVD88) through `alscal
 measurements` to LAS, read by laspy and pyproj: same integers, same classes, and pyproj places the
 output's coordinates where the input's CRS (its own definition, in feet) places them.
@@ -34,11 +34,12 @@ for ext in ["las", "laz"]:
     # The input's whole-degree scan angle rank, stored in 0.006-degree steps.
     assert np.max(np.abs(np.asarray(f.scan_angle) * 0.006 - np.asarray(src.scan_angle_rank))) <= 0.003 + 1e-9
     extra = list(f.point_format.extra_dimension_names)
-    assert extra == ["range", "recovered_scan_angle", "out_of_plane"], extra
+    assert extra == ["range", "recovered_scan_angle", "out_of_plane", "along_angle"], extra
     # f64 extra bytes are bit-identical to the CSV's shortest round-trip decimals.
     assert np.array_equal(np.asarray(f.range), ref["range"])
     assert np.array_equal(np.asarray(f.recovered_scan_angle), ref["scan_angle"])
     assert np.array_equal(np.asarray(f.out_of_plane), ref["out_of_plane"])
+    assert np.array_equal(np.asarray(f.along_angle), ref["along_angle"])
     assert f.header.parse_crs().to_epsg() == 32611
     print(f"laspy reads m.{ext}: {len(f.points)} points, coordinates identical to the input, "
           f"attributes and extra bytes {extra} identical to alscal's CSV")

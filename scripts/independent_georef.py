@@ -16,7 +16,7 @@ exe = sys.argv[1] if len(sys.argv) > 1 else "target/release/alscal"
 rng = random.Random(7)
 to_ecef = pyproj.Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True)
 
-from model_ref import Rx, Ry, Rz, rpy, mat_to_quat, quat_to_mat, slerp, ned_to_ecef
+from model_ref import point
 
 d = tempfile.mkdtemp(prefix="alscal-indep-")
 worst = 0.0
@@ -69,28 +69,11 @@ for case in range(40):
     subprocess.run([exe, "georef", "--trajectory", f"{d}/traj.csv", "--measurements", f"{d}/meas.csv",
                     "--system", f"{d}/sys.toml", "--output", f"{d}/out.csv", "--quiet"], check=True)
     out = np.genfromtxt(f"{d}/out.csv", delimiter=",", names=True)
+    sysd = {"ref": ref, "aL": aL, "aG": aG, "mount": mount, "E": E, "V": V}
     for (t, rho, alpha, beta), row in zip(meas, out):
-        tq = t + E["time_offset"]
-        k = min(int((tq - t0) // dt), n_ep - 2)
-        a, b = epochs[k], epochs[k + 1]
-        u = (tq - a[0]) / (b[0] - a[0])
-        lat = a[1] + u * (b[1] - a[1])
-        dl = (b[2] - a[2] + 180) % 360 - 180
-        lon = a[2] + u * dl
-        h = a[3] + u * (b[3] - a[3])
-        q = slerp(mat_to_quat(rpy(a[4], a[5], a[6])), mat_to_quat(rpy(b[4], b[5], b[6])), u)
-        R_NG = quat_to_mat(q)
-        R_GW = ned_to_ecef(lat, lon)
-        rs = rho * (1 + E["range_scale_ppm"] * 1e-6) + E["range_bias"]
-        al = math.radians(alpha * (1 + E["scan_angle_scale_ppm"] * 1e-6) + E["scan_angle_offset"])
-        # The tilt and the pulse's along-track angle as two rotations about y (MODEL.md section 4).
-        dvec = Ry(math.radians(E["scan_plane_tilt"])) @ Ry(math.radians(beta)) @ np.array([0, math.sin(al), math.cos(al)])
-        R_LN = rpy(*V["boresight"]) @ rpy(*mount)
-        dR_NG = rpy(*V["ins_attitude"])
-        a_L = np.array(aL) + np.array(V["lever_arm_scanner"])
-        a_G = (np.array(aG) if ref == "antenna" else np.zeros(3)) + np.array(V["lever_arm_antenna"])
-        tW = np.array(to_ecef.transform(lon, lat, h))
-        P = tW + R_GW @ np.array(V["gnss_bias_ned"]) + R_GW @ dR_NG @ R_NG @ (R_LN @ dvec * rs + a_L - a_G)
+        # MODEL.md section 4 in numpy (model_ref.point); the tilt and the pulse's along-track
+        # angle enter as two rotations about y.
+        P = point(epochs, sysd, to_ecef, t, rho, alpha, beta)
         got = np.array([row["x"], row["y"], row["z"]])
         worst = max(worst, float(np.linalg.norm(got - P)))
         cases += 1

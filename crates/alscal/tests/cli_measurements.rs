@@ -524,8 +524,10 @@ fn las_output_keeps_the_input_crs_scale_offset_and_classes() {
         ok(measurements(&input, &traj, &system, &csv, &[]));
         let (h, rows) = read_csv(&csv);
         for (i, row) in rows.iter().enumerate() {
-            assert_eq!(eo[3 * i], row[col(&h, "range")]);
-            assert_eq!(eo[3 * i + 2], row[col(&h, "out_of_plane")]);
+            // Four extra fields per point: range, recovered_scan_angle, out_of_plane, along_angle.
+            assert_eq!(eo[4 * i], row[col(&h, "range")]);
+            assert_eq!(eo[4 * i + 2], row[col(&h, "out_of_plane")]);
+            assert_eq!(eo[4 * i + 3], row[col(&h, "along_angle")]);
         }
     }
 }
