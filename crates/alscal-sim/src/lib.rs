@@ -14,6 +14,7 @@
 //! | [`terrain`] | first hit with the bilinear DEM, exact in WGS84 geodesy |
 //! | [`scene`] | buildings (flat, gabled, hipped roofs) in an `f64` BVH, and the first hit with the scene |
 //! | [`simulate`] | the parallel, deterministic pulse loop that inverts the model for each return |
+//! | [`control`] | surveyed ground control points and roof planes from the true scene (`control.csv`) |
 //! | [`output`] | the files of `alscal simulate` |
 //!
 //! ```
@@ -46,6 +47,7 @@
 // Validation is written `!(x > 0.0)` on purpose: a NaN fails it, where `x <= 0.0` would let it through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod control;
 pub mod error;
 pub mod flight;
 pub mod navigation;

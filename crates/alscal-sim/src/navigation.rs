@@ -25,8 +25,10 @@
 //!
 //! The time-varying errors enter the same way with `ΔR_NG → ΔR_NG · D(t)` (INS drift `D`) and
 //! `Δ_NED → Δ_NED + b_k` (GNSS bias of strip `k`); noise is added on top: GNSS position noise
-//! drawn at GNSS epochs and linearly interpolated, INS attitude noise on roll, pitch and heading
-//! at each INS epoch. Neither is undone by the constant parameters of `truth.toml`.
+//! (white plus a first-order Gauss–Markov part continuous over the flight) drawn at GNSS epochs and
+//! linearly interpolated, white INS attitude noise on roll, pitch and heading at each INS epoch,
+//! and a Gauss–Markov tilt of the local level (`ΔR_NG → ΔR_NG · D(t) · G(t)`). None of it is
+//! undone by the constant parameters of `truth.toml`.
 //!
 //! Two trajectories result:
 //! - **recorded** (`trajectory.sbet`, `trajectory.csv`): at the INS rate, with every error and
@@ -100,6 +102,21 @@ pub struct Navigation {
     pub truth_rate: Option<Vec<TrajectorySample>>,
     /// The GNSS bias drawn for each strip (north, east, down, metres).
     pub strip_gnss_bias: Vec<[f64; 3]>,
+    /// The time-varying navigation errors (drift, strip biases, noise) as deviations of the
+    /// model's parameters, sampled at 10 Hz or the INS rate if lower.
+    pub varying: Vec<VaryingErrors>,
+}
+
+/// The navigation errors beyond the constant ones at one epoch, as the parameters that would undo
+/// them (so that `truth.toml`'s value plus a mean of these is the constant error the flight had).
+#[derive(Copy, Clone, Debug)]
+pub struct VaryingErrors {
+    /// Time, s.
+    pub time: f64,
+    /// `ins_attitude` deviation about north, east, down, radians (small angles).
+    pub ins_attitude: [f64; 3],
+    /// `gnss_bias_ned` deviation north, east, down, metres.
+    pub gnss_bias: [f64; 3],
 }
 
 /// The antenna lever arm `a_G*` that the model applies: `Δa_G`, plus the nominal `a_G` for an
@@ -166,6 +183,22 @@ pub fn record(
             v
         })
         .collect();
+    // The time-correlated GNSS error (first-order Gauss–Markov, continuous over the flight),
+    // sampled at the same epochs and added to the white part.
+    let mut gnss_noise = gnss_noise;
+    if noise.gnss_position_correlated.iter().any(|s| *s > 0.0) {
+        let a = (-1.0 / (nav.gnss_rate * noise.gnss_correlation_time)).exp();
+        let q = (1.0 - a * a).sqrt();
+        let sigma = noise.gnss_position_correlated;
+        let mut x = [0.0f64; 3];
+        for (j, v) in gnss_noise.iter_mut().enumerate() {
+            for k in 0..3 {
+                let w: f64 = rng.sample(StandardNormal);
+                x[k] = if j == 0 { sigma[k] * w } else { a * x[k] + sigma[k] * q * w };
+                v[k] += x[k];
+            }
+        }
+    }
     let noise_at = |t: f64| -> Vector3<f64> {
         let x = (t - t_start) * nav.gnss_rate;
         let i = (x.floor() as usize).min(n_gnss - 2);
@@ -187,8 +220,20 @@ pub fn record(
     let mut current_segment = usize::MAX;
     let gm_a = (-dt_ins / tv.ins_drift_tau).exp();
     let att_sigma: [f64; 3] = noise.ins_attitude.map(|d| d.to_radians());
+    // The time-correlated INS attitude error: a tilt of the local level about N, E, D
+    // (first-order Gauss–Markov, continuous over the flight, as `ΔR_NG`).
+    let att_corr: [f64; 3] = noise.ins_attitude_correlated.map(|d| d.to_radians());
+    let att_corr_on = att_corr.iter().any(|s| *s > 0.0);
+    let att_a = if att_corr_on {
+        (-dt_ins / noise.ins_correlation_time).exp()
+    } else {
+        0.0
+    };
+    let mut att_x = [0.0f64; 3];
     let mut hint = 0;
     let mut out = Vec::with_capacity(n_ins);
+    let varying_step = ((nav.ins_rate / 10.0).round() as usize).max(1);
+    let mut varying = Vec::with_capacity(n_ins / varying_step + 1);
     for j in 0..n_ins {
         let t = (t_start + j as f64 * dt_ins).min(t_end);
         let seg = segment(t);
@@ -231,9 +276,31 @@ pub fn record(
             _ => drift,
         };
         let sb = strip_gnss_bias.get(seg).copied().unwrap_or([0.0; 3]);
+        let mut dr_ng = constant.dr_ng * RollPitchYaw::new(d[0], d[1], d[2]).matrix();
+        if att_corr_on {
+            let q = (1.0 - att_a * att_a).sqrt();
+            for k in 0..3 {
+                let w: f64 = rng.sample(StandardNormal);
+                att_x[k] = if j == 0 {
+                    att_corr[k] * w
+                } else {
+                    att_a * att_x[k] + att_corr[k] * q * w
+                };
+            }
+            dr_ng *= RollPitchYaw::new(att_x[0], att_x[1], att_x[2]).matrix();
+        }
+        let gnss_dev = Vector3::from(sb) - noise_at(t);
+        if j % varying_step == 0 {
+            let g = if att_corr_on { att_x } else { [0.0; 3] };
+            varying.push(VaryingErrors {
+                time: t,
+                ins_attitude: [d[0] + g[0], d[1] + g[1], d[2] + g[2]],
+                gnss_bias: [gnss_dev.x, gnss_dev.y, gnss_dev.z],
+            });
+        }
         let e = NavErrors {
-            dr_ng: constant.dr_ng * RollPitchYaw::new(d[0], d[1], d[2]).matrix(),
-            gnss_bias: constant.gnss_bias + Vector3::from(sb) - noise_at(t),
+            dr_ng,
+            gnss_bias: constant.gnss_bias + gnss_dev,
         };
         let pose = truth.interpolate_hinted(t, &mut hint)?;
         let a = RollPitchYaw::from_matrix(&pose.attitude.m);
@@ -290,6 +357,7 @@ pub fn record(
         recorded: Trajectory::new(out)?,
         truth_rate,
         strip_gnss_bias,
+        varying,
     })
 }
 

@@ -12,6 +12,7 @@
 //! | `summary.json` | pulses, hits, misses, strips, density, duration |
 //! | `terrain.tif` | the DEM as intersected (float64 GeoTIFF, nodata −999999) |
 //! | `buildings.json` | the buildings and their faces as ECEF planes and polygons |
+//! | `control.csv` | surveyed control (ground points, roof-face corners) with survey noise, `id,x,y,z,sigma` in UTM |
 //!
 //! LAS files are in WGS 84 / UTM (the zone of the scene origin), 0.1 mm resolution. Every file is
 //! written to a temporary name and renamed when complete. The pulse outputs are streamed chunk by
@@ -283,12 +284,19 @@ pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u6
     })?;
     let json = serde_json::to_string_pretty(&scene_json(sim)).expect("scene serialises");
     alscal_formats::atomic::write_atomic(dir.join("buildings.json"), json.as_bytes()).map_err(out_err)?;
+    // Surveyed control from the true scene, in the calibrate command's format.
+    let control = crate::control::control_rows(sim, &mut crate::simulate::rng(sim.scenario.seed, crate::simulate::STREAM_CONTROL));
+    if !control.is_empty() {
+        let text = crate::control::control_csv(&control, crate::control::control_zone(sim));
+        alscal_formats::atomic::write_atomic(dir.join("control.csv"), text.as_bytes()).map_err(out_err)?;
+    }
     // Optional outputs this run does not write must not survive from an earlier run in `dir`.
     let small = sim.pulse_slots() <= sim.scenario.output.csv_max_pulses;
     for (name, written) in [
         ("measurements.csv", small),
         ("truth.csv", small),
         ("trajectory_truth.csv", sim.navigation.truth_rate.is_some()),
+        ("control.csv", !control.is_empty()),
     ] {
         if !written && dir.join(name).is_file() {
             std::fs::remove_file(dir.join(name)).map_err(|e| SimError::Output {

@@ -39,6 +39,8 @@ pub struct Scenario {
     pub time_varying: TimeVaryingConfig,
     /// Random noise.
     pub noise: NoiseConfig,
+    /// Surveyed control written to `control.csv`.
+    pub control: ControlConfig,
     /// Output options.
     pub output: OutputConfig,
 }
@@ -58,6 +60,7 @@ impl Default for Scenario {
             errors: ErrorsConfig::default_scenario(),
             time_varying: TimeVaryingConfig::default(),
             noise: NoiseConfig::default_scenario(),
+            control: ControlConfig::default(),
             output: OutputConfig::default(),
         }
     }
@@ -267,13 +270,13 @@ impl Default for AreaConfig {
     fn default() -> Self {
         Self {
             centre: [0.0, 0.0],
-            length: 1000.0,
-            width: 900.0,
+            length: 900.0,
+            width: 550.0,
             direction: 0.0,
             line_spacing: 0.0,
             side_overlap: 0.5,
             alternate: true,
-            cross_strips: 1,
+            cross_strips: 2,
             cross_height: Some(900.0),
         }
     }
@@ -303,9 +306,9 @@ impl Default for FlightConfig {
     fn default() -> Self {
         Self {
             speed: 60.0,
-            height: 600.0,
+            height: 500.0,
             height_reference: HeightReference::Ground,
-            altitudes: Vec::new(),
+            altitudes: vec![1400.0],
             run_in: 300.0,
             strips: Vec::new(),
             area: AreaConfig::default(),
@@ -481,7 +484,8 @@ impl Default for SystemConfig {
 pub struct ErrorsConfig(pub ErrorParams);
 
 impl ErrorsConfig {
-    /// The default scenario's errors: every parameter non-zero, of calibration size.
+    /// The default scenario's errors: every parameter non-zero; the calibration targets of issue 6
+    /// at its sizes, the rest small.
     pub fn default_scenario() -> Self {
         let mut e = ErrorParams::zero();
         let set = |e: &mut ErrorParams, first: Param, v: &[f64]| {
@@ -489,17 +493,21 @@ impl ErrorsConfig {
                 e.0[first.index() + k] = *x;
             }
         };
-        set(&mut e, Param::RangeBias, &[0.03]);
-        set(&mut e, Param::RangeScalePpm, &[15.0]);
-        set(&mut e, Param::ScanAngleOffset, &[0.004]);
-        set(&mut e, Param::ScanAngleScalePpm, &[60.0]);
+        // Issue 6's sizes for the calibration targets: range bias 5 cm, scan-angle offset 0.03°,
+        // boresight 0.1–0.3° (a different value on each axis), scanner lever-arm errors 3–10 cm.
+        set(&mut e, Param::RangeBias, &[0.05]);
+        set(&mut e, Param::ScanAngleOffset, &[0.03]);
+        set(&mut e, Param::BoresightRoll, &[0.2, -0.15, 0.25]);
+        set(&mut e, Param::LeverArmScannerX, &[0.05, -0.08, 0.04]);
+        // The others small, of the size left after a factory calibration or a careful installation
+        // (docs/simulator.md, "The default scenario's errors").
+        set(&mut e, Param::RangeScalePpm, &[5.0]);
+        set(&mut e, Param::ScanAngleScalePpm, &[20.0]);
         set(&mut e, Param::ScanPlaneTilt, &[0.003]);
-        set(&mut e, Param::BoresightRoll, &[0.05, -0.04, 0.08]);
-        set(&mut e, Param::InsAttitudeN, &[0.004, -0.003, 0.006]);
-        set(&mut e, Param::LeverArmScannerX, &[0.03, -0.02, 0.04]);
+        set(&mut e, Param::InsAttitudeN, &[0.003, -0.002, 0.005]);
         set(&mut e, Param::LeverArmAntennaX, &[0.01, 0.015, -0.02]);
-        set(&mut e, Param::GnssBiasN, &[0.04, -0.03, 0.06]);
-        set(&mut e, Param::TimeOffset, &[0.0002]);
+        set(&mut e, Param::GnssBiasN, &[0.02, -0.015, 0.03]);
+        set(&mut e, Param::TimeOffset, &[0.0001]);
         Self(e)
     }
 }
@@ -607,14 +615,25 @@ impl Default for TimeVaryingConfig {
     }
 }
 
-/// `[noise]`: white noise (standard deviations).
+/// `[noise]`: random noise (standard deviations). The navigation noise has a white part (the
+/// epoch-to-epoch scatter) and a time-correlated part (first-order Gauss–Markov, continuous over the
+/// whole flight): post-processed GNSS/INS errors are mostly slow.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct NoiseConfig {
-    /// GNSS position noise north, east, down, metres (drawn at GNSS epochs, interpolated to INS epochs).
+    /// White GNSS position noise north, east, down, metres (drawn at GNSS epochs, interpolated to INS epochs).
     pub gnss_position: [f64; 3],
-    /// INS attitude noise roll, pitch, heading, degrees (at INS epochs).
+    /// Time-correlated GNSS position error north, east, down: steady-state σ, metres.
+    pub gnss_position_correlated: [f64; 3],
+    /// Its correlation time, s (needed when `gnss_position_correlated` is not zero).
+    pub gnss_correlation_time: f64,
+    /// White INS attitude noise roll, pitch, heading, degrees (at INS epochs).
     pub ins_attitude: [f64; 3],
+    /// Time-correlated INS attitude error about north, east, down (a tilt of the local level, as
+    /// `ins_attitude` in `[errors]`): steady-state σ, degrees.
+    pub ins_attitude_correlated: [f64; 3],
+    /// Its correlation time, s (needed when `ins_attitude_correlated` is not zero).
+    pub ins_correlation_time: f64,
     /// Range noise, metres.
     pub range: f64,
     /// Scan angle noise, degrees.
@@ -622,11 +641,16 @@ pub struct NoiseConfig {
 }
 
 impl NoiseConfig {
-    /// The default scenario's noise: a good survey-grade system.
+    /// The default scenario's noise: a survey-grade system with a post-processed (PPK) GNSS/INS
+    /// solution (sizes and sources in docs/simulator.md, "The default scenario's noise").
     pub fn default_scenario() -> Self {
         Self {
-            gnss_position: [0.02, 0.02, 0.03],
-            ins_attitude: [0.002, 0.002, 0.004],
+            gnss_position: [0.005, 0.005, 0.008],
+            gnss_position_correlated: [0.02, 0.02, 0.03],
+            gnss_correlation_time: 1200.0,
+            ins_attitude: [0.0005, 0.0005, 0.001],
+            ins_attitude_correlated: [0.0025, 0.0025, 0.005],
+            ins_correlation_time: 1200.0,
             range: 0.015,
             scan_angle: 0.001,
         }
@@ -635,10 +659,40 @@ impl NoiseConfig {
     pub fn is_zero(&self) -> bool {
         self.gnss_position
             .iter()
+            .chain(self.gnss_position_correlated.iter())
             .chain(self.ins_attitude.iter())
+            .chain(self.ins_attitude_correlated.iter())
             .all(|v| *v == 0.0)
             && self.range == 0.0
             && self.scan_angle == 0.0
+    }
+}
+
+/// `[control]`: surveyed reference data written to `control.csv` (the `alscal calibrate
+/// --control` format `id,x,y,z,sigma`, WGS 84 / UTM of the scene origin with ellipsoidal heights),
+/// taken from the true scene with survey noise.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlConfig {
+    /// Control points on open ground (at least `clearance` from any building), inside the area the
+    /// parallel strips cover.
+    pub ground_points: usize,
+    /// Surveyed sloped roof faces (control planes: their corners, one row each).
+    pub roof_planes: usize,
+    /// Survey noise σ of each coordinate, metres (also the `sigma` column).
+    pub sigma: f64,
+    /// Least distance of a ground control point from a building's footprint, metres.
+    pub clearance: f64,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        Self {
+            ground_points: 30,
+            roof_planes: 12,
+            sigma: 0.01,
+            clearance: 15.0,
+        }
     }
 }
 
@@ -774,6 +828,25 @@ impl Scenario {
             if !(v > 0.0) {
                 return Err(e(k, "correlation times must be positive"));
             }
+        }
+        let no = &self.noise;
+        for (k, sig, tau) in [
+            ("noise.gnss_correlation_time", no.gnss_position_correlated, no.gnss_correlation_time),
+            ("noise.ins_correlation_time", no.ins_attitude_correlated, no.ins_correlation_time),
+        ] {
+            if sig.iter().any(|v| !(*v >= 0.0)) {
+                return Err(e(k, "correlated noise σ must not be negative"));
+            }
+            if sig.iter().any(|v| *v > 0.0) && !(tau > 0.0) {
+                return Err(e(k, "must be positive when the correlated noise is not zero"));
+            }
+        }
+        let c = &self.control;
+        if !(c.sigma > 0.0) {
+            return Err(e("control.sigma", "must be positive"));
+        }
+        if !(c.clearance >= 0.0) {
+            return Err(e("control.clearance", "must not be negative"));
         }
         let b = &self.buildings;
         for (k, r) in [

@@ -46,6 +46,8 @@ const BATCH: usize = 16;
 const STREAM_BUILDINGS: u64 = 1;
 const STREAM_DYNAMICS: u64 = 2;
 const STREAM_NAVIGATION: u64 = 3;
+/// RNG stream of the surveyed control's noise (`control.csv`).
+pub(crate) const STREAM_CONTROL: u64 = 4;
 const STREAM_PULSES: u64 = 1 << 32;
 
 /// The surface class of a hit, as stored (LAS classification codes: 2 ground, 6 building).
@@ -162,6 +164,44 @@ pub struct Summary {
     pub truth_epochs: usize,
     /// Recorded trajectory epochs.
     pub recorded_epochs: usize,
+    /// The mean of the time-varying navigation errors (INS drift and correlated attitude error,
+    /// strip GNSS biases, GNSS noise) over the strips' scanning time, as parameter deviations: the
+    /// constant errors the flight had are `truth.toml`'s plus these (a calibration cannot tell a
+    /// constant error from the flight mean of a slow one).
+    pub navigation_error_mean: NavigationErrorMean,
+}
+
+/// Flight means of the time-varying navigation errors (see [`Summary::navigation_error_mean`]).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct NavigationErrorMean {
+    /// `ins_attitude` about north, east, down, degrees.
+    pub ins_attitude: [f64; 3],
+    /// `gnss_bias_ned` north, east, down, metres.
+    pub gnss_bias_ned: [f64; 3],
+}
+
+impl NavigationErrorMean {
+    /// The means over the samples of `varying` inside the strips' scanning windows.
+    pub fn over_strips(varying: &[crate::navigation::VaryingErrors], strips: &[crate::flight::StripTiming]) -> Self {
+        let mut m = Self::default();
+        let mut n = 0usize;
+        for v in varying {
+            if strips.iter().any(|s| v.time >= s.start_time && v.time <= s.end_time) {
+                for k in 0..3 {
+                    m.ins_attitude[k] += v.ins_attitude[k].to_degrees();
+                    m.gnss_bias_ned[k] += v.gnss_bias[k];
+                }
+                n += 1;
+            }
+        }
+        if n > 0 {
+            for k in 0..3 {
+                m.ins_attitude[k] /= n as f64;
+                m.gnss_bias_ned[k] /= n as f64;
+            }
+        }
+        m
+    }
 }
 
 /// A prepared simulation: scene, truth, navigation, and the systems.
@@ -182,7 +222,7 @@ pub struct Simulation {
     pub buildings_skipped: usize,
 }
 
-fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
+pub(crate) fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     r.set_stream(stream);
     r
@@ -451,6 +491,7 @@ impl Simulation {
             triangles: self.scene.triangle_count(),
             truth_epochs: self.flight.trajectory.len(),
             recorded_epochs: self.navigation.recorded.len(),
+            navigation_error_mean: NavigationErrorMean::over_strips(&self.navigation.varying, &self.flight.strips),
         })
     }
 }

@@ -23,12 +23,29 @@ fn default_scenario_is_worth_calibrating() {
         .map(|s| s.strip.direction()[1].signum() as i64)
         .collect();
     assert_eq!(dirs.len(), 2);
-    // A cross strip, at a second height.
+    // Two altitudes, each flown in both directions (what separates the along-track lever arm from
+    // boresight pitch: MODEL.md section 7).
+    // (Ellipsoidal heights: above the mean ground under each strip, which varies by metres.)
+    let (lo, hi) = parallel.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+        (a.min(s.strip.height), b.max(s.strip.height))
+    });
+    assert!(hi - lo > 500.0, "{lo} {hi}");
+    for high in [false, true] {
+        let at: Vec<_> = parallel
+            .iter()
+            .filter(|s| (s.strip.height > 0.5 * (lo + hi)) == high)
+            .collect();
+        assert!(at.iter().all(|s| (s.strip.height - if high { hi } else { lo }).abs() < 50.0));
+        let dirs: BTreeSet<i64> = at.iter().map(|s| s.strip.direction()[1].signum() as i64).collect();
+        assert_eq!(dirs.len(), 2, "high {high}");
+    }
+    // Cross strips, both ways, at a third height.
     let cross: Vec<_> = strips.iter().filter(|s| s.strip.cross).collect();
-    assert!(!cross.is_empty());
+    assert!(cross.len() >= 2);
+    assert!(cross[0].strip.direction()[0] * cross[1].strip.direction()[0] < 0.0);
     assert!((cross[0].strip.height - parallel[0].strip.height).abs() > 100.0);
     // Neighbouring parallel strips overlap: spacing below the swath.
-    let swath = 2.0 * 600.0 * 30f64.to_radians().tan();
+    let swath = 2.0 * 500.0 * 30f64.to_radians().tan();
     let spacing = (parallel[1].strip.start[0] - parallel[0].strip.start[0]).abs();
     assert!(spacing < swath * 0.9, "{spacing} {swath}");
     // 1 to 5 million pulses.
@@ -56,6 +73,7 @@ fn small() -> Scenario {
     s.flight.area.width = 60.0;
     s.flight.height = 250.0;
     s.flight.area.cross_strips = 0;
+    s.flight.altitudes.clear();
     s.flight.run_in = 100.0;
     s.buildings.count = 6;
     s.buildings.area = [150.0, 150.0];
@@ -305,4 +323,60 @@ fn ins_attitude_noise_has_the_configured_sigma() {
         (rms / expected - 1.0).abs() < 0.15,
         "roll noise rms {rms}, expected {expected}"
     );
+}
+
+#[test]
+fn correlated_navigation_errors_are_gauss_markov_and_in_the_recorded_trajectory() {
+    // Only the correlated parts: GNSS (σ 5 cm, τ 0.5 s, sampled at 20 Hz GNSS epochs) and an INS
+    // heading tilt (σ 0.02°, τ 0.5 s). A first-order Gauss–Markov process has variance σ² and
+    // lag-k correlation exp(−k Δt / τ). About 50 s of flight (a 3 km strip at 100 m/s and the
+    // run-in), 100 correlation times per axis: the sample σ is within about 8 % of σ at one
+    // standard error (10 Hz samples correlated 0.82), so 35 % is over four; the lag correlation
+    // within 0.1 likewise.
+    let mut s = small();
+    s.flight.area.length = 3000.0;
+    s.navigation.gnss_rate = 20.0;
+    s.noise.gnss_position_correlated = [0.05, 0.05, 0.05];
+    s.noise.gnss_correlation_time = 0.5;
+    s.noise.ins_attitude_correlated = [0.0, 0.0, 0.02];
+    s.noise.ins_correlation_time = 0.5;
+    let sim = Simulation::prepare(&s).unwrap();
+    let v = &sim.navigation.varying;
+    assert!(v.len() > 200, "{}", v.len());
+    let dt = v[1].time - v[0].time;
+    let check = |x: &[f64], sigma: f64, what: &str| {
+        let var = x.iter().map(|a| a * a).sum::<f64>() / x.len() as f64;
+        let lag = x.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (x.len() - 1) as f64 / var;
+        let expected_lag = (-dt / 0.5f64).exp();
+        eprintln!("{what}: σ {:.4} (expected {sigma:.4}), lag correlation {lag:.3} (expected {expected_lag:.3})", var.sqrt());
+        assert!((var.sqrt() / sigma - 1.0).abs() < 0.35, "{what}");
+        assert!((lag - expected_lag).abs() < 0.1, "{what}");
+    };
+    for k in 0..3 {
+        let x: Vec<f64> = v.iter().map(|e| e.gnss_bias[k]).collect();
+        check(&x, 0.05, "GNSS");
+    }
+    let x: Vec<f64> = v.iter().map(|e| e.ins_attitude[2]).collect();
+    check(&x, 0.02f64.to_radians(), "INS heading");
+    // The recorded trajectory carries exactly these errors: against the truth-rate navigation
+    // trajectory (constant errors only) its position differs by −Δ (north, east, down) and its
+    // heading by −δ_D (a tilt about down, to first order at the few-degree attitudes here).
+    let truth_nav = Trajectory::new(sim.navigation.truth_rate.clone().unwrap()).unwrap();
+    let r = 6_378_137.0;
+    for e in v.iter().step_by(7) {
+        let a = sim.navigation.recorded.interpolate(e.time).unwrap();
+        let b = truth_nav.interpolate(e.time).unwrap();
+        let dn = (a.position.lat - b.position.lat) * r;
+        let de = (a.position.lon - b.position.lon) * r * b.position.lat.cos();
+        let dd = -(a.position.height - b.position.height);
+        // 1 mm: the spherical metres-per-radian above are good to 0.7 % of a 0.2 m error.
+        for (got, want) in [(dn, -e.gnss_bias[0]), (de, -e.gnss_bias[1]), (dd, -e.gnss_bias[2])] {
+            assert!((got - want).abs() < 1e-3, "{got} vs {want}");
+        }
+        let ha = alscal_model::rotation::RollPitchYaw::from_matrix(&a.attitude.m).yaw;
+        let hb = alscal_model::rotation::RollPitchYaw::from_matrix(&b.attitude.m).yaw;
+        let dh = alscal_model::geodesy::wrap_pi(ha - hb);
+        // 1e-6 rad: second-order terms of 0.06° tilts at a few degrees of roll and pitch.
+        assert!((dh + e.ins_attitude[2]).abs() < 1e-6, "{dh} vs {}", e.ins_attitude[2]);
+    }
 }
