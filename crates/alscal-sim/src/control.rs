@@ -40,6 +40,15 @@ pub fn control_zone(sim: &Simulation) -> UtmZone {
     UtmZone::from_lon_lat(lon, lat)
 }
 
+/// The control `alscal simulate` writes to `control.csv`: [`control_rows`] drawn from the
+/// scenario seed's control stream.
+pub fn surveyed_control(sim: &Simulation) -> Vec<ControlRow> {
+    control_rows(
+        sim,
+        &mut crate::simulate::rng(sim.scenario.seed, crate::simulate::STREAM_CONTROL),
+    )
+}
+
 /// How many parallel strips' swaths (90 % of their half-width) contain the point `(e, n)`.
 fn swaths_over(sim: &Simulation, e: f64, n: f64) -> usize {
     let half_fov = 0.5 * sim.scenario.scanner.fov.to_radians();

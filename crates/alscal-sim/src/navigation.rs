@@ -194,7 +194,11 @@ pub fn record(
         for (j, v) in gnss_noise.iter_mut().enumerate() {
             for k in 0..3 {
                 let w: f64 = rng.sample(StandardNormal);
-                x[k] = if j == 0 { sigma[k] * w } else { a * x[k] + sigma[k] * q * w };
+                x[k] = if j == 0 {
+                    sigma[k] * w
+                } else {
+                    a * x[k] + sigma[k] * q * w
+                };
                 v[k] += x[k];
             }
         }

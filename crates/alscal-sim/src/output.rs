@@ -285,7 +285,7 @@ pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u6
     let json = serde_json::to_string_pretty(&scene_json(sim)).expect("scene serialises");
     alscal_formats::atomic::write_atomic(dir.join("buildings.json"), json.as_bytes()).map_err(out_err)?;
     // Surveyed control from the true scene, in the calibrate command's format.
-    let control = crate::control::control_rows(sim, &mut crate::simulate::rng(sim.scenario.seed, crate::simulate::STREAM_CONTROL));
+    let control = crate::control::surveyed_control(sim);
     if !control.is_empty() {
         let text = crate::control::control_csv(&control, crate::control::control_zone(sim));
         alscal_formats::atomic::write_atomic(dir.join("control.csv"), text.as_bytes()).map_err(out_err)?;

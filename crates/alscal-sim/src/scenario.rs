@@ -831,8 +831,16 @@ impl Scenario {
         }
         let no = &self.noise;
         for (k, sig, tau) in [
-            ("noise.gnss_correlation_time", no.gnss_position_correlated, no.gnss_correlation_time),
-            ("noise.ins_correlation_time", no.ins_attitude_correlated, no.ins_correlation_time),
+            (
+                "noise.gnss_correlation_time",
+                no.gnss_position_correlated,
+                no.gnss_correlation_time,
+            ),
+            (
+                "noise.ins_correlation_time",
+                no.ins_attitude_correlated,
+                no.ins_correlation_time,
+            ),
         ] {
             if sig.iter().any(|v| !(*v >= 0.0)) {
                 return Err(e(k, "correlated noise σ must not be negative"));

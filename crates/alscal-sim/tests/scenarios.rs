@@ -35,7 +35,9 @@ fn default_scenario_is_worth_calibrating() {
             .iter()
             .filter(|s| (s.strip.height > 0.5 * (lo + hi)) == high)
             .collect();
-        assert!(at.iter().all(|s| (s.strip.height - if high { hi } else { lo }).abs() < 50.0));
+        assert!(at
+            .iter()
+            .all(|s| (s.strip.height - if high { hi } else { lo }).abs() < 50.0));
         let dirs: BTreeSet<i64> = at.iter().map(|s| s.strip.direction()[1].signum() as i64).collect();
         assert_eq!(dirs.len(), 2, "high {high}");
     }
@@ -348,7 +350,10 @@ fn correlated_navigation_errors_are_gauss_markov_and_in_the_recorded_trajectory(
         let var = x.iter().map(|a| a * a).sum::<f64>() / x.len() as f64;
         let lag = x.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (x.len() - 1) as f64 / var;
         let expected_lag = (-dt / 0.5f64).exp();
-        eprintln!("{what}: σ {:.4} (expected {sigma:.4}), lag correlation {lag:.3} (expected {expected_lag:.3})", var.sqrt());
+        eprintln!(
+            "{what}: σ {:.4} (expected {sigma:.4}), lag correlation {lag:.3} (expected {expected_lag:.3})",
+            var.sqrt()
+        );
         assert!((var.sqrt() / sigma - 1.0).abs() < 0.35, "{what}");
         assert!((lag - expected_lag).abs() < 0.1, "{what}");
     };

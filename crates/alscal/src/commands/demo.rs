@@ -1,20 +1,24 @@
 //! `alscal demo`: the whole chain on the built-in default scenario (issue 6, item 7).
 //!
-//! 1. **simulate** the simulator's default scenario (five strips in both directions and a cross
-//!    strip at a second height over hills with 100 buildings, every error of MODEL.md section 4,
-//!    navigation and scanner noise) into `DIR/simulation/`, with the nominal system file beside the
-//!    truth;
+//! 1. **simulate** the simulator's default scenario (three strips each way at 500 m and 1400 m and
+//!    two cross strips at 900 m over hills with 100 buildings, every error of MODEL.md section 4 at
+//!    issue 6's sizes, PPK-like navigation noise and scanner noise) into `DIR/simulation/`, with
+//!    the nominal system file beside the truth;
 //! 2. **sensitivity**: which errors matter over this survey and which the design determines
 //!    (`DIR/sensitivity/`);
-//! 3. **calibrate** from the strips' overlaps alone, starting from the nominal system, with the
-//!    parameters the design analysis recommends (`DIR/calibration/`: calibration.json,
-//!    system.calibrated.toml, report.html);
+//! 3. **calibrate** from the strips' overlaps and the simulated survey's control (`control.csv`:
+//!    ground points and roof planes), starting from the nominal system, with the parameters the
+//!    design analysis recommends (`DIR/calibration/`: calibration.json, system.calibrated.toml,
+//!    report.html);
 //! 4. **report**: the estimates against the simulation's truth (combined parameters compared as
-//!    combinations, MODEL.md section 7) and the strip-to-strip discrepancies before, after and with
-//!    the true system (the floor the navigation noise leaves).
+//!    combinations, MODEL.md section 7; the navigation errors with the flight mean of their
+//!    time-varying part), each with issue 6's tolerance and whether it is met, and the
+//!    strip-to-strip discrepancies before, after and with the true system (the floor the
+//!    navigation noise leaves).
 
 use crate::commands::calibrate::{calibrate_and_write, read_measurements};
 use alscal_calib::adjust::Settings;
+use alscal_calib::control::read_control;
 use alscal_calib::stats::discrepancies;
 use alscal_calib::Survey;
 use alscal_formats::system::write_system;
@@ -89,23 +93,32 @@ pub fn run(a: DemoArgs) -> Result<()> {
         sens_dir.join("report.html").display()
     );
 
-    // 3. Calibrate from the files, as a user would.
+    // 3. Calibrate from the files, as a user would: the strips and the surveyed control.
     let t = Instant::now();
     let cal_dir = a.output.join("calibration");
     let trajectory = read_trajectory(sim_dir.join("trajectory.sbet"))?;
     let (ms, strips) = read_measurements(&sim_dir.join("measurements.alsm"))?;
     let survey = Survey::new(trajectory, ms, strips, &sim.nominal_system)?;
+    let control_path = sim_dir.join("control.csv");
+    let control = if control_path.is_file() {
+        let zone = alscal_sim::control::control_zone(&sim);
+        let crs = format!("utm:{}{}", zone.zone, if zone.north { "n" } else { "s" });
+        read_control(&control_path, &crs, &survey.frame)?
+    } else {
+        Vec::new()
+    };
     let (cal, before, after) = calibrate_and_write(
         &survey,
         &sim.nominal_system,
         "auto",
-        &[],
+        &control,
         &Settings::default(),
         &cal_dir,
     )?;
-    let ideal = discrepancies(&survey, &sim.truth_system, &cal.patch_set, &[]);
+    let ideal = discrepancies(&survey, &sim.truth_system, &cal.patch_set, &control);
     println!(
-        "3. calibrated from the strip overlaps ({} observations on {} patches, {} outliers, σ0 {:.2}), {:.1} s  -> {}",
+        "3. calibrated from the strip overlaps and {} control targets ({} observations on {} patches, {} outliers, σ0 {:.2}), {:.1} s  -> {}",
+        cal.control_targets,
         cal.observations,
         cal.patches,
         cal.outliers,
@@ -115,26 +128,64 @@ pub fn run(a: DemoArgs) -> Result<()> {
     );
 
     // 4. What was found, against the truth.
-    println!("4. estimates against the simulation's truth (truth.toml):");
     println!(
-        "   {:46} {:>12} {:>12} {:>10} {:>8}",
-        "parameter", "estimate", "truth", "σ", "dev/σ"
+        "4. estimates against the simulation's truth (truth.toml; for the navigation errors plus the flight mean of \
+         their time-varying part, summary.json navigation_error_mean), with issue 6's tolerances:"
     );
+    println!(
+        "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  {}",
+        "parameter", "estimate", "truth", "σ", "dev/σ", "tolerance", "within 3σ and tolerance"
+    );
+    let truth_of = |name: &str| -> f64 {
+        let Some(p) = Param::from_name(name) else { return 0.0 };
+        let mean = &summary.navigation_error_mean;
+        let varying = match p {
+            Param::InsAttitudeN | Param::InsAttitudeE | Param::InsAttitudeD => {
+                mean.ins_attitude[p.index() - Param::InsAttitudeN.index()]
+            }
+            Param::GnssBiasN | Param::GnssBiasE | Param::GnssBiasD => {
+                mean.gnss_bias_ned[p.index() - Param::GnssBiasN.index()]
+            }
+            _ => 0.0,
+        };
+        sim.truth_system.errors[p] + varying
+    };
+    let mut failed = Vec::new();
     for e in &cal.estimates {
-        let truth: f64 = e
-            .members
-            .iter()
-            .map(|(n, c)| c * Param::from_name(n).map_or(0.0, |p| sim.truth_system.errors[p]))
-            .sum();
+        let truth: f64 = e.members.iter().map(|(n, c)| c * truth_of(n)).sum();
+        let dev = e.estimate - truth;
+        let tol = issue6_tolerance(&e.members);
+        let ok = dev.abs() <= 3.0 * e.sigma && tol.is_none_or(|t| dev.abs() <= t);
+        if !ok {
+            failed.push(e.name.clone());
+        }
         println!(
-            "   {:46} {:>+12.6} {:>+12.6} {:>10.6} {:>+8.2}  {}",
+            "   {:50} {:>+12.6} {:>+12.6} {:>10.6} {:>+7.2} {:>9}  {}",
             e.name,
             e.estimate,
             truth,
             e.sigma,
-            (e.estimate - truth) / e.sigma,
-            e.unit
+            dev / e.sigma,
+            tol.map_or("-".to_string(), |t| format!("{t} {}", e.unit)),
+            if ok { "pass" } else { "FAIL" }
         );
+    }
+    for p in [
+        Param::BoresightRoll,
+        Param::BoresightPitch,
+        Param::BoresightYaw,
+        Param::RangeBias,
+        Param::LeverArmScannerX,
+        Param::LeverArmScannerY,
+    ] {
+        if !cal
+            .estimates
+            .iter()
+            .any(|e| e.members.iter().any(|(n, _)| n == p.name()))
+        {
+            println!("   {:50} not estimated: FAIL", p.name());
+            failed.push(p.name().to_string());
+        }
     }
     for m in &cal.design_merges {
         println!("   merged: {m}");
@@ -147,19 +198,60 @@ pub fn run(a: DemoArgs) -> Result<()> {
     for w in &cal.warnings {
         println!("   warning: {w}");
     }
+    let at_noise = after.height.rms <= 1.05 * ideal.height.rms;
+    if !at_noise {
+        failed.push("strip-to-strip height RMS".into());
+    }
     println!(
         "   strip-to-strip height differences RMS: {:.4} m before, {:.4} m after, {:.4} m with the true system \
-         (within-strip noise {:.4} m; the rest is navigation noise)",
-        before.height.rms, after.height.rms, ideal.height.rms, after.noise_rms
+         (within-strip noise {:.4} m; the rest is navigation noise): {}",
+        before.height.rms,
+        after.height.rms,
+        ideal.height.rms,
+        after.noise_rms,
+        if at_noise {
+            "at the noise level (within 5 % of the true system's)"
+        } else {
+            "FAIL: above the noise level"
+        }
     );
+    if after.control_summary.count > 0 {
+        println!(
+            "   control residuals RMS: {:.4} m before, {:.4} m after, {:.4} m with the true system ({} targets)",
+            before.control_summary.rms,
+            after.control_summary.rms,
+            ideal.control_summary.rms,
+            after.control_summary.count
+        );
+    }
     println!(
         "   strip-pair planimetric shifts RMS: {:.4} m before, {:.4} m after, {:.4} m with the true system",
         before.planimetric_rms, after.planimetric_rms, ideal.planimetric_rms
     );
+    if failed.is_empty() {
+        println!("   issue 6: every quantity within 3σ of the truth and within its tolerance");
+    } else {
+        println!("   issue 6: not met for {}", failed.join(", "));
+    }
     println!(
         "done in {:.1} s; calibrated system: {}",
         started.elapsed().as_secs_f64(),
         cal_dir.join("system.calibrated.toml").display()
     );
     Ok(())
+}
+
+/// Issue 6's tolerance for an estimated (possibly combined, MODEL.md section 7) parameter: 0.002°
+/// for the rotations about the scan axis (boresight roll with the scan-angle offset), the scanner's
+/// y axis (boresight pitch with the scan-plane tilt) and the vertical (boresight yaw, with the INS
+/// heading error in level flight); 1 cm for the range bias and the horizontal lever arms.
+pub fn issue6_tolerance(members: &[(String, f64)]) -> Option<f64> {
+    let has = |p: Param| members.iter().any(|(n, _)| n == p.name());
+    if has(Param::BoresightRoll) || has(Param::BoresightPitch) || has(Param::BoresightYaw) {
+        Some(0.002)
+    } else if has(Param::RangeBias) || has(Param::LeverArmScannerX) || has(Param::LeverArmScannerY) {
+        Some(0.01)
+    } else {
+        None
+    }
 }
