@@ -130,7 +130,7 @@ fn calibrate_default_scenario() -> Outcome {
     }
 }
 
-fn row<'a>(o: &'a Outcome, p: Param) -> &'a (String, f64, f64, f64, Option<f64>) {
+fn row(o: &Outcome, p: Param) -> &(String, f64, f64, f64, Option<f64>) {
     let i = o
         .cal
         .estimates

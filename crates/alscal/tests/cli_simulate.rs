@@ -9,17 +9,18 @@ fn alscal() -> Command {
     Command::new(env!("CARGO_BIN_EXE_alscal"))
 }
 
-/// The default scenario (4 strips in alternating directions, a cross strip at a second height,
-/// hills, buildings with every roof shape, every constant error) reduced to about 90,000 pulses,
-/// noise off so that the consistency can be checked.
+/// The default scenario (3 strips in alternating directions at each of two heights, two cross
+/// strips at a third, hills, buildings with every roof shape, every constant error, control)
+/// reduced in size, noise off so that the consistency can be checked.
 const REDUCED: &str = r#"
 [flight]
 speed = 100.0
 height = 250.0
+altitudes = [400.0]
 run_in = 100.0
 [flight.area]
 length = 100.0
-width = 400.0
+width = 250.0
 cross_height = 350.0
 [buildings]
 count = 20
@@ -73,12 +74,18 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
         "summary.json",
         "terrain.tif",
         "buildings.json",
+        "control.csv",
     ] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
+    let control = std::fs::read_to_string(dir.join("control.csv")).unwrap();
+    assert!(
+        control.starts_with("id,x,y,z,sigma\n") && control.lines().count() > 10,
+        "{control}"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["strip_count"], 5);
+    assert_eq!(summary["strip_count"], 8);
     assert_eq!(summary["seed"], 7);
     let (pulses, hits, misses) = (
         summary["pulses"].as_u64().unwrap(),

@@ -133,8 +133,8 @@ pub fn run(a: DemoArgs) -> Result<()> {
          their time-varying part, summary.json navigation_error_mean), with issue 6's tolerances:"
     );
     println!(
-        "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  {}",
-        "parameter", "estimate", "truth", "σ", "dev/σ", "tolerance", "within 3σ and tolerance"
+        "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  within 3σ and tolerance",
+        "parameter", "estimate", "truth", "σ", "dev/σ", "tolerance"
     );
     let truth_of = |name: &str| -> f64 {
         let Some(p) = Param::from_name(name) else { return 0.0 };
