@@ -39,7 +39,8 @@
 
 use crate::error::{CalibError, NullDirection};
 use crate::patches::{find_patches, PatchSet, PatchSettings, StripTrees};
-use crate::survey::Survey;
+use crate::survey::{corrected, Survey};
+use crate::timevarying::{GlobalSpan, StripTime, TvModel, TvRequest, TvUnknown};
 use crate::unknowns::{exact_groups, resolve_list, ParamChoice, Unknown, LEVEL_FLIGHT_PAIRS};
 use alscal_model::georef::Georeferencer;
 use alscal_model::jacobian::JacobianEvaluator;
@@ -296,6 +297,9 @@ pub struct Calibration {
     /// The sensitivity analysis's recommendation when `--params auto`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub selection: Option<CorrelationReport>,
+    /// Per-strip time-varying trajectory corrections, when asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_varying: Option<TimeVaryingResult>,
     /// The calibrated system.
     #[serde(skip)]
     pub system: SystemModel,
@@ -337,6 +341,21 @@ struct Linearized {
     used: usize,
     /// Score sums per cluster, when asked for.
     clusters: Vec<Vec<f64>>,
+    /// The strip of each cluster (time-varying case only; empty otherwise).
+    cluster_strips: Vec<u16>,
+    /// With time-varying unknowns: the per-plane blocks over the plane's own columns (`blocks` is
+    /// then empty).
+    sparse: Option<SparseBlocks>,
+}
+
+/// Per-plane blocks over the columns a plane's observations touch: N_pp⁻¹ (9), b_p (3) and N_pθ
+/// (3 × n, row-major) in `data`, the n global columns in `cols`.
+#[derive(Default)]
+struct SparseBlocks {
+    /// Per plane: offset into `data`, offset into `cols`, n.
+    index: Vec<(usize, usize, usize)>,
+    data: Vec<f64>,
+    cols: Vec<u32>,
 }
 
 fn block_len(k: usize) -> usize {
@@ -400,6 +419,22 @@ fn linearize(
     sigma_hat: f64,
 ) -> Linearized {
     linearize_clustered(ctx, system, unknowns, planes, sigma_hat, None)
+}
+
+/// [`linearize`] or, with time-varying unknowns, [`linearize_tv`].
+fn linearize_any(
+    ctx: &Ctx,
+    system: &SystemModel,
+    unknowns: &[Unknown],
+    tv: Option<&TvModel>,
+    planes: &[PlaneState],
+    sigma_hat: f64,
+    cluster_seconds: Option<f64>,
+) -> Linearized {
+    match tv {
+        Some(tv) => linearize_tv(ctx, system, unknowns, tv, planes, sigma_hat, cluster_seconds),
+        None => linearize_clustered(ctx, system, unknowns, planes, sigma_hat, cluster_seconds),
+    }
 }
 
 /// As [`linearize`]; with `cluster_seconds`, also the score sums per cluster of observations
@@ -550,6 +585,8 @@ fn linearize_clustered(
         .reduce(|| Acc::new(k), Acc::merge);
     Linearized {
         k,
+        sparse: None,
+        cluster_strips: Vec::new(),
         clusters: acc.clusters.into_values().collect(),
         s: acc.s,
         g: acc.g,
@@ -560,8 +597,352 @@ fn linearize_clustered(
     }
 }
 
+/// Per-task accumulator of [`linearize_tv`] (one per rayon task, reused over its planes).
+struct TvAcc {
+    s: Vec<f64>,
+    g: Vec<f64>,
+    diag: Vec<f64>,
+    wvv: f64,
+    used: usize,
+    clusters: HashMap<i64, Vec<f64>>,
+    blocks: SparseBlocks,
+    /// Global column → local column of the current plane (`u32::MAX` if not touched).
+    loc: Vec<u32>,
+    /// The current plane's global columns.
+    active: Vec<u32>,
+    /// The current plane's N_pθ, 3 × local columns (column-interleaved: 3 per local column).
+    npt: Vec<f64>,
+    /// Per observation of the current plane (when clustering): n, (column, value) × n, b (3), w·v, key.
+    scratch: Vec<f64>,
+    /// N_pp⁻¹ N_pθ of the current plane, 3 per local column.
+    mcol: Vec<f64>,
+}
+
+/// Most non-zero columns of one observation row: the system unknowns and, per time-varying term
+/// and axis, at most four basis functions.
+const MAX_ROW: usize = MAX_UNKNOWNS + 24;
+
+/// The reduced normal equations with per-strip time-varying unknowns ([`crate::timevarying`]):
+/// as [`linearize_clustered`], but the rows are sparse (an observation of strip `k` touches the
+/// system columns and strip `k`'s basis functions active at its time), the per-plane blocks are
+/// kept over the columns the plane touches, and the dense `S` over all columns is accumulated
+/// per task. The corrected point uses the current corrections exactly; the system columns are
+/// the analytic ones without the correction (their change is of the order of the correction,
+/// ~10⁻³ relative, which slows no Gauss-Newton step measurably and leaves the fixed point exact).
+fn linearize_tv(
+    ctx: &Ctx,
+    system: &SystemModel,
+    unknowns: &[Unknown],
+    tv: &TvModel,
+    planes: &[PlaneState],
+    sigma_hat: f64,
+    cluster_seconds: Option<f64>,
+) -> Linearized {
+    let ks = unknowns.len();
+    assert!(ks <= MAX_UNKNOWNS);
+    let k = ks + tv.len();
+    let cols = columns(unknowns);
+    let jac = JacobianEvaluator::new(system);
+    let geo = *jac.georeferencer();
+    let dt = geo.time_offset;
+    let survey = ctx.survey;
+    let frame = &survey.frame;
+    let inv_sp2 = 1.0 / (ctx.sigma_p * ctx.sigma_p);
+    let kinds: Vec<usize> = tv.request.terms.iter().map(|(kind, _)| kind.param().index()).collect();
+    let np = planes.len();
+    let ntask = (rayon::current_num_threads() * 4).clamp(1, np.max(1));
+    let per = np.div_ceil(ntask).max(1);
+    let ranges: Vec<(usize, usize)> = (0..ntask).map(|t| (t * per, ((t + 1) * per).min(np))).collect();
+    let tasks: Vec<TvAcc> = ranges
+        .into_par_iter()
+        .map(|(p0, p1)| {
+            let mut acc = TvAcc {
+                s: vec![0.0; k * k],
+                g: vec![0.0; k],
+                diag: vec![0.0; k],
+                wvv: 0.0,
+                used: 0,
+                clusters: HashMap::new(),
+                blocks: SparseBlocks::default(),
+                loc: vec![u32::MAX; k],
+                active: Vec::with_capacity(128),
+                npt: Vec::with_capacity(3 * 128),
+                scratch: Vec::new(),
+                mcol: Vec::with_capacity(3 * 128),
+            };
+            let mut idx = [0u32; MAX_ROW];
+            let mut val = [0.0f64; MAX_ROW];
+            let mut act = [(0u8, 0u8, 0u32, 0.0f64); 24];
+            for pi in p0..p1 {
+                let patch = &ctx.set.patches[pi];
+                let pl = &planes[pi];
+                let n_ecef = frame.r.transpose() * pl.n;
+                let mut npp = Matrix3::<f64>::zeros();
+                let mut bp = Vector3::<f64>::zeros();
+                acc.active.clear();
+                acc.npt.clear();
+                acc.scratch.clear();
+                // The system columns are always the plane's first local columns.
+                for j in 0..ks {
+                    acc.loc[j] = j as u32;
+                    acc.active.push(j as u32);
+                    acc.npt.extend_from_slice(&[0.0; 3]);
+                }
+                let mut hint = 0usize;
+                for &oi in &ctx.set.obs[patch.start as usize..patch.end as usize] {
+                    let m = &survey.measurements[oi as usize];
+                    let t = m.time + dt;
+                    let (Ok(pose), Ok(rate)) = (
+                        survey.trajectory.interpolate_hinted(t, &mut hint),
+                        survey.trajectory.rate(t),
+                    ) else {
+                        continue;
+                    };
+                    let strip = tv.strip_of(survey.strips[oi as usize]);
+                    let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle);
+                    let (point, nact) = match strip {
+                        Some(si) => {
+                            let (ins, gnss) = tv.correction(si, m.time);
+                            let g = corrected(&geo, &ins, &gnss);
+                            (
+                                g.point_at_pose(&pose, m.range, m.scan_angle),
+                                tv.active(si, m.time, &mut act),
+                            )
+                        }
+                        None => (pj.point, 0),
+                    };
+                    let x = frame.to_local(&point);
+                    let d = x - pl.c;
+                    let v = pl.n.dot(&d) - pl.s;
+                    let (rw, _) = ctx.robust.weight_rho(v / sigma_hat);
+                    let w = rw * inv_sp2;
+                    if w <= 0.0 {
+                        continue;
+                    }
+                    let mut n = 0;
+                    for (j, (ci, f)) in cols.iter().enumerate() {
+                        let c = pj.columns.column(*ci);
+                        idx[n] = j as u32;
+                        val[n] = (n_ecef.x * c[0] + n_ecef.y * c[1] + n_ecef.z * c[2]) * f;
+                        n += 1;
+                    }
+                    for &(term, axis, col, basis) in &act[..nact] {
+                        let c = pj.columns.column(kinds[term as usize] + axis as usize);
+                        idx[n] = ks as u32 + col;
+                        val[n] = (n_ecef.x * c[0] + n_ecef.y * c[1] + n_ecef.z * c[2]) * basis;
+                        n += 1;
+                    }
+                    let b = Vector3::new(pl.t1.dot(&d), pl.t2.dot(&d), -1.0);
+                    for p in 0..n {
+                        let (gi, ap) = (idx[p] as usize, val[p]);
+                        let wa = w * ap;
+                        acc.g[gi] -= wa * v;
+                        acc.diag[gi] += wa * ap;
+                        let row = &mut acc.s[gi * k..(gi + 1) * k];
+                        for q in 0..n {
+                            row[idx[q] as usize] += wa * val[q];
+                        }
+                        let mut l = acc.loc[gi];
+                        if l == u32::MAX {
+                            l = acc.active.len() as u32;
+                            acc.loc[gi] = l;
+                            acc.active.push(gi as u32);
+                            acc.npt.extend_from_slice(&[0.0; 3]);
+                        }
+                        let l = l as usize;
+                        for r in 0..3 {
+                            acc.npt[3 * l + r] += w * b[r] * ap;
+                        }
+                    }
+                    npp += b * b.transpose() * w;
+                    bp -= b * (w * v);
+                    if let Some(tc) = cluster_seconds {
+                        acc.scratch.push(n as f64);
+                        for p in 0..n {
+                            acc.scratch.push(f64::from(idx[p]));
+                            acc.scratch.push(val[p]);
+                        }
+                        acc.scratch.extend_from_slice(b.as_slice());
+                        acc.scratch.push(w * v);
+                        let block = (m.time / tc).floor() as i64;
+                        let key = (i64::from(survey.strips[oi as usize]) << 44) ^ block;
+                        acc.scratch.push(f64::from_bits(key as u64));
+                    }
+                    acc.wvv += w * v * v;
+                    acc.used += 1;
+                }
+                if let Some((sig_s, tilt)) = pl.prior {
+                    let ws = 1.0 / (sig_s * sig_s);
+                    npp[(2, 2)] += ws;
+                    bp[2] -= ws * pl.s;
+                    acc.wvv += ws * pl.s * pl.s;
+                    if let Some((target, sig_t)) = tilt {
+                        let wt = 1.0 / (sig_t * sig_t);
+                        let (ea, eb) = (-pl.t1.dot(&target), -pl.t2.dot(&target));
+                        npp[(0, 0)] += wt;
+                        npp[(1, 1)] += wt;
+                        bp[0] -= wt * ea;
+                        bp[1] -= wt * eb;
+                        acc.wvv += wt * (ea * ea + eb * eb);
+                    }
+                }
+                let nl = acc.active.len();
+                let tr = npp.trace();
+                let inv = if tr > 0.0 {
+                    (npp + Matrix3::identity() * (1e-12 * tr)).try_inverse()
+                } else {
+                    None
+                };
+                let data_off = acc.blocks.data.len();
+                let cols_off = acc.blocks.cols.len();
+                match inv {
+                    None => {
+                        acc.blocks.data.extend_from_slice(&[0.0; 12]);
+                        acc.blocks.data.extend(std::iter::repeat_n(0.0, 3 * nl));
+                    }
+                    Some(inv) => {
+                        // m = N_pp⁻¹ N_pθ over the local columns, stored after the block's N_pθ.
+                        acc.blocks.data.extend_from_slice(inv.as_slice());
+                        acc.blocks.data.extend_from_slice(bp.as_slice());
+                        acc.blocks.data.extend_from_slice(&acc.npt);
+                        let ib = inv * bp;
+                        // Schur: S −= N_θp N_pp⁻¹ N_pθ, g −= N_θp N_pp⁻¹ b_p, over the local columns.
+                        let mut mcol = std::mem::take(&mut acc.mcol);
+                        mcol.clear();
+                        for l in 0..nl {
+                            let col = Vector3::new(acc.npt[3 * l], acc.npt[3 * l + 1], acc.npt[3 * l + 2]);
+                            let mv = inv * col;
+                            mcol.extend_from_slice(mv.as_slice());
+                        }
+                        for li in 0..nl {
+                            let gi = acc.active[li] as usize;
+                            let ni = [acc.npt[3 * li], acc.npt[3 * li + 1], acc.npt[3 * li + 2]];
+                            acc.g[gi] -= ni[0] * ib[0] + ni[1] * ib[1] + ni[2] * ib[2];
+                            let row = &mut acc.s[gi * k..(gi + 1) * k];
+                            for lj in 0..nl {
+                                let mj = &mcol[3 * lj..3 * lj + 3];
+                                row[acc.active[lj] as usize] -= ni[0] * mj[0] + ni[1] * mj[1] + ni[2] * mj[2];
+                            }
+                        }
+                        if cluster_seconds.is_some() {
+                            // Reduced rows ã = a − (N_pp⁻¹ N_pθ)ᵀ b over the plane's columns, scores w ã v.
+                            let mut o = 0;
+                            let sc = &acc.scratch;
+                            while o < sc.len() {
+                                let n = sc[o] as usize;
+                                let entries = &sc[o + 1..o + 1 + 2 * n];
+                                let b = &sc[o + 1 + 2 * n..o + 4 + 2 * n];
+                                let wv = sc[o + 4 + 2 * n];
+                                let key = sc[o + 5 + 2 * n].to_bits() as i64;
+                                o += 6 + 2 * n;
+                                let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; k]);
+                                for l in 0..nl {
+                                    let mj = &mcol[3 * l..3 * l + 3];
+                                    entry[acc.active[l] as usize] -= (b[0] * mj[0] + b[1] * mj[1] + b[2] * mj[2]) * wv;
+                                }
+                                for e in entries.chunks_exact(2) {
+                                    entry[e[0] as usize] += e[1] * wv;
+                                }
+                            }
+                        }
+                        acc.mcol = mcol;
+                    }
+                }
+                acc.blocks.cols.extend_from_slice(&acc.active);
+                acc.blocks.index.push((data_off, cols_off, nl));
+                for &c in &acc.active {
+                    acc.loc[c as usize] = u32::MAX;
+                }
+            }
+            acc
+        })
+        .collect();
+    let mut s = vec![0.0; k * k];
+    let mut g = vec![0.0; k];
+    let mut diag = vec![0.0; k];
+    let (mut wvv, mut used) = (0.0, 0);
+    let mut clusters: HashMap<i64, Vec<f64>> = HashMap::new();
+    let mut blocks = SparseBlocks::default();
+    for t in tasks {
+        s.iter_mut().zip(&t.s).for_each(|(a, b)| *a += b);
+        g.iter_mut().zip(&t.g).for_each(|(a, b)| *a += b);
+        diag.iter_mut().zip(&t.diag).for_each(|(a, b)| *a += b);
+        wvv += t.wvv;
+        used += t.used;
+        for (key, v) in t.clusters {
+            match clusters.get_mut(&key) {
+                Some(mine) => mine.iter_mut().zip(&v).for_each(|(a, b)| *a += b),
+                None => {
+                    clusters.insert(key, v);
+                }
+            }
+        }
+        let (d0, c0) = (blocks.data.len(), blocks.cols.len());
+        blocks
+            .index
+            .extend(t.blocks.index.iter().map(|(d, c, n)| (d + d0, c + c0, *n)));
+        blocks.data.extend_from_slice(&t.blocks.data);
+        blocks.cols.extend_from_slice(&t.blocks.cols);
+    }
+    Linearized {
+        k,
+        s,
+        g,
+        diag,
+        blocks: Vec::new(),
+        wvv,
+        used,
+        cluster_strips: clusters.keys().map(|key| (key >> 44) as u16).collect(),
+        clusters: clusters.into_values().collect(),
+        sparse: Some(blocks),
+    }
+}
+
+/// The plane steps `δp_j = N_jj⁻¹ (b_j − N_jθ δθ)` for every plane.
+fn plane_steps(lin: &Linearized, dtheta: &[f64]) -> Vec<[f64; 3]> {
+    let k = lin.k;
+    match &lin.sparse {
+        None => {
+            let bl = block_len(k);
+            lin.blocks
+                .par_chunks(bl)
+                .map(|blk| {
+                    let inv = Matrix3::from_column_slice(&blk[..9]);
+                    let npt = &blk[9..9 + 3 * k];
+                    let bp = Vector3::from_column_slice(&blk[9 + 3 * k..]);
+                    let mut rhs = bp;
+                    for r in 0..3 {
+                        rhs[r] -= (0..k).map(|j| npt[r * k + j] * dtheta[j]).sum::<f64>();
+                    }
+                    (inv * rhs).into()
+                })
+                .collect()
+        }
+        Some(sp) => sp
+            .index
+            .par_iter()
+            .map(|&(d, c, n)| {
+                let inv = Matrix3::from_column_slice(&sp.data[d..d + 9]);
+                let mut rhs = Vector3::from_column_slice(&sp.data[d + 9..d + 12]);
+                let npt = &sp.data[d + 12..d + 12 + 3 * n];
+                for (l, &col) in sp.cols[c..c + n].iter().enumerate() {
+                    for r in 0..3 {
+                        rhs[r] -= npt[3 * l + r] * dtheta[col as usize];
+                    }
+                }
+                (inv * rhs).into()
+            })
+            .collect(),
+    }
+}
+
 /// Residuals of every observation at a state, in parallel (into `out`).
 fn residuals(ctx: &Ctx, system: &SystemModel, planes: &[PlaneState], out: &mut Vec<f64>) {
+    residuals_tv(ctx, system, None, planes, out)
+}
+
+/// [`residuals`] with the per-strip corrections of `tv`.
+fn residuals_tv(ctx: &Ctx, system: &SystemModel, tv: Option<&TvModel>, planes: &[PlaneState], out: &mut Vec<f64>) {
     let geo = Georeferencer::new(system);
     let survey = ctx.survey;
     out.resize(ctx.set.obs.len(), 0.0);
@@ -581,7 +962,7 @@ fn residuals(ctx: &Ctx, system: &SystemModel, planes: &[PlaneState], out: &mut V
         .for_each(|((o, patch), pl)| {
             let mut hint = 0;
             for (v, &oi) in o.iter_mut().zip(&set.obs[patch.start as usize..patch.end as usize]) {
-                let x = survey.point(&geo, oi as usize, &mut hint);
+                let x = survey.point_tv(&geo, tv, oi as usize, &mut hint);
                 *v = pl.n.dot(&(x - pl.c)) - pl.s;
             }
         });
@@ -631,8 +1012,65 @@ pub const LEVEL_FLIGHT_CORRELATION: f64 = 0.95;
 const NULL_EIGEN: f64 = 1e-9;
 
 fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
-    let k = lin.k;
     let typ: Vec<f64> = unknowns.iter().map(|u| u.typical()).collect();
+    let names: Vec<String> = unknowns.iter().map(|u| u.name.clone()).collect();
+    solve_constrained(lin, &typ, &names, None)
+}
+
+/// The names and typical sizes of every column: the system unknowns, then the time-varying ones.
+fn column_info(unknowns: &[Unknown], tv: Option<&TvModel>) -> (Vec<String>, Vec<f64>) {
+    let mut names: Vec<String> = unknowns.iter().map(|u| u.name.clone()).collect();
+    let mut typ: Vec<f64> = unknowns.iter().map(|u| u.typical()).collect();
+    if let Some(tv) = tv {
+        for u in tv.describe() {
+            names.push(u.name);
+            typ.push(u.typical);
+        }
+    }
+    (names, typ)
+}
+
+/// The constraints of the time-varying unknowns as rows over all `k` columns (system columns
+/// zero), or `None` without them.
+fn constraint_matrix(unknowns: &[Unknown], tv: Option<&TvModel>) -> Option<DMatrix<f64>> {
+    let tv = tv?;
+    let (rows, _) = tv.constraints_for(&global_span(unknowns));
+    if rows.is_empty() {
+        return None;
+    }
+    let k_system = unknowns.len();
+    let k = k_system + tv.len();
+    Some(DMatrix::from_fn(rows.len(), k, |r, c| {
+        if c < k_system {
+            0.0
+        } else {
+            rows[r][c - k_system]
+        }
+    }))
+}
+
+/// Which global parameters are estimated, for the per-strip constraints.
+fn global_span(unknowns: &[Unknown]) -> GlobalSpan {
+    let has = |p: Param| unknowns.iter().any(|u| u.contains(p));
+    let three = |first: Param| {
+        let i = first.index();
+        [0, 1, 2].map(|a| has(Param::ALL[i + a]))
+    };
+    let la = three(Param::LeverArmScannerX);
+    let lg = three(Param::LeverArmAntennaX);
+    GlobalSpan {
+        ins_attitude: three(Param::InsAttitudeN),
+        boresight: three(Param::BoresightRoll),
+        lever_arm: [la[0] || lg[0], la[1] || lg[1], la[2] || lg[2]],
+    }
+}
+
+/// [`solve_system`] with names, typical sizes and optional linear constraints `A θ = 0` (imposed
+/// exactly: the unit-diagonal matrix is solved in the null space of the scaled constraints, with
+/// the projector `P = I − Aₛᵀ (Aₛ Aₛᵀ)⁺ Aₛ`; `P C P + (I − P)` is decomposed, so the constraint
+/// directions are neither inverted nor reported as null, and the inverse is `P (·)⁺ P`).
+fn solve_constrained(lin: &Linearized, typ: &[f64], names: &[String], constraints: Option<&DMatrix<f64>>) -> Solution {
+    let k = lin.k;
     let mut absorbed = Vec::new();
     let mut scale = vec![0.0; k];
     for (i, sc) in scale.iter_mut().enumerate() {
@@ -644,7 +1082,30 @@ fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
             absorbed.push(i);
         }
     }
-    let c = DMatrix::from_fn(k, k, |i, j| lin.s[i * k + j] * scale[i] * scale[j]);
+    let mut c = DMatrix::from_fn(k, k, |i, j| lin.s[i * k + j] * scale[i] * scale[j]);
+    let projector = constraints.map(|a| {
+        let mut a_s = DMatrix::from_fn(a.nrows(), k, |r, j| a[(r, j)] * scale[j]);
+        for mut row in a_s.row_iter_mut() {
+            let n = row.norm();
+            if n > 0.0 {
+                row /= n;
+            }
+        }
+        let gram = &a_s * a_s.transpose();
+        let ge = gram.clone().symmetric_eigen();
+        let gmax = ge.eigenvalues.iter().cloned().fold(0.0, f64::max);
+        let mut pinv = DMatrix::<f64>::zeros(a_s.nrows(), a_s.nrows());
+        for (j, &ev) in ge.eigenvalues.iter().enumerate() {
+            if ev > 1e-10 * gmax {
+                let v = ge.eigenvectors.column(j);
+                pinv += v * v.transpose() / ev;
+            }
+        }
+        DMatrix::<f64>::identity(k, k) - a_s.transpose() * pinv * &a_s
+    });
+    if let Some(p) = &projector {
+        c = p * &c * p + (DMatrix::<f64>::identity(k, k) - p);
+    }
     let eig = c.symmetric_eigen();
     let max = eig.eigenvalues.iter().cloned().fold(0.0, f64::max).max(1e-300);
     let min = eig.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
@@ -665,10 +1126,13 @@ fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
                 singular_value: ev / max * k as f64,
                 parameters: (0..k)
                     .filter(|&i| w[i].abs() > 0.05)
-                    .map(|i| (unknowns[i].name.clone(), w[i]))
+                    .map(|i| (names[i].clone(), w[i]))
                     .collect(),
             });
         }
+    }
+    if let Some(p) = &projector {
+        inv_c = p * inv_c * p;
     }
     let inverse = DMatrix::from_fn(k, k, |i, j| inv_c[(i, j)] * scale[i] * scale[j]);
     Solution {
@@ -684,10 +1148,13 @@ fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {
 fn check_design(
     lin: &Linearized,
     unknowns: &mut Vec<Unknown>,
+    tv: Option<&TvModel>,
     settings: &Settings,
 ) -> Result<Option<String>, CalibError> {
     let k = lin.k;
-    let sol = solve_system(lin, unknowns);
+    let (names, typ) = column_info(unknowns, tv);
+    let constraints = constraint_matrix(unknowns, tv);
+    let sol = solve_constrained(lin, &typ, &names, constraints.as_ref());
     // Level-flight pairs first: merge when the design cannot separate them.
     for (pa, pb, why) in LEVEL_FLIGHT_PAIRS {
         let (Some(ia), Some(ib)) = (
@@ -700,9 +1167,7 @@ fn check_design(
             continue;
         }
         let (saa, sbb, sab) = (lin.s[ia * k + ia], lin.s[ib * k + ib], lin.s[ia * k + ib]);
-        let sigs: Vec<f64> = (0..k)
-            .map(|i| sol.inverse[(i, i)].max(0.0).sqrt() / unknowns[i].typical())
-            .collect();
+        let sigs: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() / typ[i]).collect();
         let sig = |i: usize| sigs[i];
         let cos = if saa > 0.0 && sbb > 0.0 {
             sab / (saa * sbb).sqrt()
@@ -721,8 +1186,7 @@ fn check_design(
             || sig(ia) > settings.max_sigma_ratio
             || sig(ib) > settings.max_sigma_ratio
             || sol.null.iter().any(|n| {
-                n.parameters.iter().any(|(m, _)| *m == unknowns[ia].name)
-                    && n.parameters.iter().any(|(m, _)| *m == unknowns[ib].name)
+                n.parameters.iter().any(|(m, _)| *m == names[ia]) && n.parameters.iter().any(|(m, _)| *m == names[ib])
             });
         if weak && cos.abs() > 0.9 {
             let mut kappa = if saa > 0.0 { sab / saa } else { 1.0 };
@@ -747,23 +1211,48 @@ fn check_design(
     for &i in &sol.absorbed {
         directions.push(NullDirection {
             singular_value: 0.0,
-            parameters: vec![(unknowns[i].name.clone(), 1.0)],
+            parameters: vec![(names[i].clone(), 1.0)],
         });
     }
     if directions.is_empty() {
         // Weakly determined: σ far above the typical size (with unit a-priori variance).
-        for (i, u) in unknowns.iter().enumerate() {
-            let ratio = sol.inverse[(i, i)].max(0.0).sqrt() / u.typical();
+        for (i, (name, t)) in names.iter().zip(&typ).enumerate() {
+            let ratio = sol.inverse[(i, i)].max(0.0).sqrt() / t;
             if ratio > settings.unobservable_sigma_ratio {
                 directions.push(NullDirection {
                     singular_value: 1.0 / (ratio * ratio),
-                    parameters: vec![(u.name.clone(), 1.0)],
+                    parameters: vec![(name.clone(), 1.0)],
                 });
             }
         }
     }
+    if directions.is_empty() && tv.is_some() {
+        // Per-strip terms that the design cannot tell apart from another unknown: correlated beyond
+        // the level-flight limit (variance inflation over 10) with one of the two not determined
+        // (σ above max_sigma_ratio × typical): the rule by which level-flight pairs are merged, here
+        // reported (a strip's INS rotation about its cross-track axis and its along-track GNSS bias
+        // are one horizontal shift over flat ground).
+        let ks = unknowns.len();
+        let sd: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt()).collect();
+        for j in ks..k {
+            for i in 0..j {
+                if sd[i] == 0.0 || sd[j] == 0.0 {
+                    continue;
+                }
+                let r = sol.inverse[(i, j)] / (sd[i] * sd[j]);
+                let weak = sd[i] / typ[i] > settings.max_sigma_ratio || sd[j] / typ[j] > settings.max_sigma_ratio;
+                if r.abs() > LEVEL_FLIGHT_CORRELATION && weak {
+                    let w = std::f64::consts::FRAC_1_SQRT_2;
+                    directions.push(NullDirection {
+                        singular_value: 1.0 - r.abs(),
+                        parameters: vec![(names[i].clone(), w), (names[j].clone(), -w * r.signum())],
+                    });
+                }
+            }
+        }
+    }
     if !directions.is_empty() {
-        let absorbed: Vec<String> = sol.absorbed.iter().map(|&i| unknowns[i].name.clone()).collect();
+        let absorbed: Vec<String> = sol.absorbed.iter().map(|&i| names[i].clone()).collect();
         let mut advice = String::new();
         if !absorbed.is_empty() {
             advice.push_str(&format!(
@@ -775,6 +1264,19 @@ fn check_design(
             "Directions that the observations cannot see are listed with their weights; to separate them fly strips in \
              opposite and crossing directions, a second altitude, and include sloped surfaces (roofs) under the overlaps.",
         );
+        if tv.is_some()
+            && directions
+                .iter()
+                .flat_map(|d| &d.parameters)
+                .any(|(n, _)| n.starts_with("strip"))
+        {
+            advice.push_str(
+                " Per-strip corrections in a direction: a strip's rotation about its cross-track axis and its along-track \
+                 GNSS bias are one horizontal shift over flat ground, and per-strip constants beside global ins_attitude are \
+                 a tilt of the whole block; estimate fewer per-strip terms (e.g. --time-varying ins_attitude:rate,gnss_bias:constant) \
+                 or add control.",
+            );
+        }
         return Err(CalibError::Unobservable { directions, advice });
     }
     Ok(None)
@@ -887,7 +1389,22 @@ pub fn patches_at(
     radius: Option<f64>,
     points: &mut Vec<[f64; 3]>,
 ) -> PatchSet {
-    survey.georeference_into(system, points);
+    patches_at_tv(survey, system, None, controls, settings, gate, radius, points)
+}
+
+/// As [`patches_at`], with the points corrected by the per-strip corrections of `tv`.
+#[allow(clippy::too_many_arguments)]
+fn patches_at_tv(
+    survey: &Survey,
+    system: &SystemModel,
+    tv: Option<&TvModel>,
+    controls: &[ControlTarget],
+    settings: &Settings,
+    gate: f64,
+    radius: Option<f64>,
+    points: &mut Vec<[f64; 3]>,
+) -> PatchSet {
+    survey.georeference_into_tv(system, tv, points);
     let ids = survey.strip_ids();
     let trees = StripTrees::build(points, &survey.strips, &ids);
     let mut set = find_patches(points, &trees, &settings.patches, gate, radius);
@@ -968,18 +1485,34 @@ struct Covariance {
     sig_formal: Vec<f64>,
     sig_cluster: Vec<f64>,
     sig: Vec<f64>,
+    /// σ0² S⁻¹.
+    formal: DMatrix<f64>,
+    /// The sandwich (NaN with fewer than two clusters).
+    sandwich: DMatrix<f64>,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn covariance(
     ctx: &Ctx,
     system: &SystemModel,
     unknowns: &[Unknown],
+    tv: Option<&TvModel>,
     planes: &[PlaneState],
     sigma_hat: f64,
     settings: &Settings,
 ) -> Covariance {
-    let lin = linearize_clustered(ctx, system, unknowns, planes, sigma_hat, Some(settings.cluster_seconds));
-    let sol = solve_system(&lin, unknowns);
+    let lin = linearize_any(
+        ctx,
+        system,
+        unknowns,
+        tv,
+        planes,
+        sigma_hat,
+        Some(settings.cluster_seconds),
+    );
+    let (names, typ) = column_info(unknowns, tv);
+    let constraints = constraint_matrix(unknowns, tv);
+    let sol = solve_constrained(&lin, &typ, &names, constraints.as_ref());
     let k = lin.k;
     // Cluster-robust (sandwich) covariance S⁻¹ (Σ_c g_c g_cᵀ) S⁻¹ · C/(C − 1): navigation errors
     // correlated along the flight make the formal σ optimistic; this one does not assume
@@ -988,17 +1521,58 @@ fn covariance(
     let mut meat = DMatrix::<f64>::zeros(k, k);
     for g in &lin.clusters {
         for i in 0..k {
+            if g[i] == 0.0 {
+                continue;
+            }
             for j in 0..k {
                 meat[(i, j)] += g[i] * g[j];
             }
         }
     }
-    let sandwich = if nc > 1 {
+    let mut sandwich = if nc > 1 {
         &sol.inverse * meat * &sol.inverse * (nc as f64 / (nc as f64 - 1.0))
     } else {
         DMatrix::from_element(k, k, f64::NAN)
     };
-    let redundancy = lin.used.saturating_sub(k + 3 * planes.len()).max(1);
+    if let Some(tv) = tv {
+        // A strip's own coefficients are informed by that strip's few clusters: the small-sample
+        // factor C_s/(C_s − p_s) (C_s clusters of strip s, p_s its coefficients; the cluster analogue
+        // of n/(n − p)) scales their variances, so σ is not optimistic when C_s is small (about 8
+        // two-second blocks for a 17 s strip). The system columns keep C/(C − 1).
+        let ks = unknowns.len();
+        let described = tv.describe();
+        let mut count = vec![0usize; tv.strips.len()];
+        for s in &lin.cluster_strips {
+            if let Some(i) = tv.strip_of(*s) {
+                count[i] += 1;
+            }
+        }
+        let mut per = vec![0usize; tv.strips.len()];
+        for u in &described {
+            per[tv.strip_of(u.strip).expect("strip in model")] += 1;
+        }
+        let factor: Vec<f64> = (0..k)
+            .map(|i| {
+                if i < ks {
+                    return 1.0;
+                }
+                let si = tv.strip_of(described[i - ks].strip).expect("strip in model");
+                let (c, p) = (count[si] as f64, per[si] as f64);
+                if c > p + 1.0 {
+                    c / (c - p)
+                } else {
+                    c.max(1.0)
+                }
+            })
+            .collect();
+        for i in 0..k {
+            for j in 0..k {
+                sandwich[(i, j)] *= (factor[i] * factor[j]).sqrt();
+            }
+        }
+    }
+    let n_unknowns = k + 3 * planes.len() - constraints.as_ref().map_or(0, |c| c.nrows().min(k));
+    let redundancy = lin.used.saturating_sub(n_unknowns).max(1);
     let sigma0 = (lin.wvv / redundancy as f64).sqrt();
     let sig_formal: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() * sigma0).collect();
     let sig_cluster: Vec<f64> = (0..k).map(|i| sandwich[(i, i)].max(0.0).sqrt()).collect();
@@ -1011,6 +1585,7 @@ fn covariance(
             }
         })
         .collect();
+    let formal = &sol.inverse * (sigma0 * sigma0);
     Covariance {
         lin,
         sol,
@@ -1018,6 +1593,8 @@ fn covariance(
         sig_formal,
         sig_cluster,
         sig,
+        formal,
+        sandwich,
     }
 }
 
@@ -1029,6 +1606,26 @@ pub fn calibrate(
     controls: &[ControlTarget],
     settings: &Settings,
 ) -> Result<Calibration, CalibError> {
+    calibrate_tv(survey, system0, choice, None, controls, settings)
+}
+
+/// [`calibrate`] with optional per-strip time-varying trajectory corrections estimated beside the
+/// system parameters ([`crate::timevarying`]). With `None` it is [`calibrate`], bit for bit.
+pub fn calibrate_tv(
+    survey: &Survey,
+    system0: &SystemModel,
+    choice: &ParamChoice,
+    tv_request: Option<&TvRequest>,
+    controls: &[ControlTarget],
+    settings: &Settings,
+) -> Result<Calibration, CalibError> {
+    let mut tv_model = match tv_request {
+        Some(r) => {
+            let times: Vec<f64> = survey.measurements.iter().map(|m| m.time).collect();
+            Some(TvModel::new(r.clone(), &times, &survey.strips, &survey.trajectory)?)
+        }
+        None => None,
+    };
     let mut points = Vec::new();
     let mut gate = settings.initial_gate;
     let trace = std::env::var_os("ALSCAL_CALIB_TRACE").is_some();
@@ -1103,8 +1700,8 @@ pub fn calibrate(
             sigma_p,
             robust: settings.robust,
         };
-        let lin = linearize(&ctx, system0, &unknowns, &planes, sigma_hat);
-        match check_design(&lin, &mut unknowns, settings)? {
+        let lin = linearize_any(&ctx, system0, &unknowns, tv_model.as_ref(), &planes, sigma_hat, None);
+        match check_design(&lin, &mut unknowns, tv_model.as_ref(), settings)? {
             Some(m) => design_merges.push(m),
             None => break,
         }
@@ -1113,11 +1710,23 @@ pub fn calibrate(
     let mut system = system0.clone();
     let mut log = Vec::new();
     let mut converged = false;
-    let mut last_sigma: Vec<f64> = vec![f64::INFINITY; unknowns.len()];
+    let n_tv = tv_model.as_ref().map_or(0, |t| t.len());
+    let (col_names, col_typ) = column_info(&unknowns, tv_model.as_ref());
+    let constraints = constraint_matrix(&unknowns, tv_model.as_ref());
+    let mut last_sigma: Vec<f64> = vec![f64::INFINITY; unknowns.len() + n_tv];
     let mut previous_end: Option<Vec<f64>> = None;
     for outer in 0..settings.max_outer {
         if outer > 0 {
-            set = patches_at(survey, &system, controls, settings, gate, Some(radius), &mut points);
+            set = patches_at_tv(
+                survey,
+                &system,
+                tv_model.as_ref(),
+                controls,
+                settings,
+                gate,
+                Some(radius),
+                &mut points,
+            );
             planes = initial_planes(&set, controls);
             if trace {
                 eprintln!(
@@ -1133,46 +1742,42 @@ pub fn calibrate(
             sigma_p,
             robust: settings.robust,
         };
-        residuals(&ctx, &system, &planes, &mut resid);
+        residuals_tv(&ctx, &system, tv_model.as_ref(), &planes, &mut resid);
         sigma_hat = robust_scale(&resid, &mut scratch);
         for inner in 0..settings.max_inner {
-            let lin = linearize(&ctx, &system, &unknowns, &planes, sigma_hat);
-            let sol = solve_system(&lin, &unknowns);
+            let lin = linearize_any(&ctx, &system, &unknowns, tv_model.as_ref(), &planes, sigma_hat, None);
+            let sol = match &tv_model {
+                None => solve_system(&lin, &unknowns),
+                Some(_) => solve_constrained(&lin, &col_typ, &col_names, constraints.as_ref()),
+            };
             let k = lin.k;
             let dtheta: Vec<f64> = (0..k)
                 .map(|i| (0..k).map(|j| sol.inverse[(i, j)] * lin.g[j]).sum())
                 .collect();
-            // Plane steps.
-            let bl = block_len(k);
-            let dplanes: Vec<[f64; 3]> = lin
-                .blocks
-                .par_chunks(bl)
-                .map(|blk| {
-                    let inv = Matrix3::from_column_slice(&blk[..9]);
-                    let npt = &blk[9..9 + 3 * k];
-                    let bp = Vector3::from_column_slice(&blk[9 + 3 * k..]);
-                    let mut rhs = bp;
-                    for r in 0..3 {
-                        rhs[r] -= (0..k).map(|j| npt[r * k + j] * dtheta[j]).sum::<f64>();
-                    }
-                    (inv * rhs).into()
-                })
-                .collect();
+            let dplanes = plane_steps(&lin, &dtheta);
             let (cost0, _) = robust_cost(&resid, sigma_hat, settings.robust);
             let mut step = 1.0;
             let mut trial_system;
             let mut trial_planes;
+            let mut trial_tv;
             loop {
                 trial_system = system.clone();
                 for (u, d) in unknowns.iter().zip(&dtheta) {
                     u.add(&mut trial_system.errors, d * step);
+                }
+                trial_tv = tv_model.clone();
+                if let Some(t) = &mut trial_tv {
+                    let ks = unknowns.len();
+                    for (c, d) in t.coefficients.iter_mut().zip(&dtheta[ks..]) {
+                        *c += d * step;
+                    }
                 }
                 trial_planes = planes
                     .iter()
                     .zip(&dplanes)
                     .map(|(p, d)| p.updated(d[0] * step, d[1] * step, d[2] * step))
                     .collect::<Vec<_>>();
-                residuals(&ctx, &trial_system, &trial_planes, &mut resid);
+                residuals_tv(&ctx, &trial_system, trial_tv.as_ref(), &trial_planes, &mut resid);
                 let (cost1, _) = robust_cost(&resid, sigma_hat, settings.robust);
                 if cost1 <= cost0 * (1.0 + 1e-12) || step < 0.1 {
                     break;
@@ -1181,6 +1786,7 @@ pub fn calibrate(
             }
             system = trial_system;
             planes = trial_planes;
+            tv_model = trial_tv;
             // σ̂ is held within an outer iteration (IRLS with a fixed scale converges; a scale
             // re-estimated at every step keeps moving the weights), and re-estimated with the patches.
             let (_, outliers) = robust_cost(&resid, sigma_hat, settings.robust);
@@ -1194,8 +1800,8 @@ pub fn calibrate(
                 .fold(0.0, f64::max);
             let max_step_typical = dtheta
                 .iter()
-                .zip(&unknowns)
-                .map(|(d, u)| (d * step).abs() / u.typical())
+                .zip(&col_typ)
+                .map(|(d, t)| (d * step).abs() / t)
                 .fold(0.0, f64::max);
             log.push(IterationLog {
                 outer,
@@ -1219,10 +1825,22 @@ pub fn calibrate(
             }
         }
         // σ for the outer test: formal or cluster-robust, whichever is larger.
-        last_sigma = covariance(&ctx, &system, &unknowns, &planes, sigma_hat, settings).sig;
+        last_sigma = covariance(
+            &ctx,
+            &system,
+            &unknowns,
+            tv_model.as_ref(),
+            &planes,
+            sigma_hat,
+            settings,
+        )
+        .sig;
         // Converged when the estimates at the end of two outer iterations agree (the patches found
         // again no longer move the solution) and the gate has stopped narrowing.
-        let end: Vec<f64> = unknowns.iter().map(|u| u.value(&system.errors)).collect();
+        let mut end: Vec<f64> = unknowns.iter().map(|u| u.value(&system.errors)).collect();
+        if let Some(t) = &tv_model {
+            end.extend_from_slice(&t.coefficients);
+        }
         let moved = previous_end.as_ref().map(|p| {
             let by = |f: &dyn Fn(usize) -> f64| {
                 p.iter()
@@ -1231,7 +1849,7 @@ pub fn calibrate(
                     .map(|(i, (a, b))| (a - b).abs() / f(i))
                     .fold(0.0, f64::max)
             };
-            (by(&|i| last_sigma[i].max(1e-300)), by(&|i| unknowns[i].typical()))
+            (by(&|i| last_sigma[i].max(1e-300)), by(&|i| col_typ[i]))
         });
         previous_end = Some(end);
         if trace {
@@ -1260,7 +1878,7 @@ pub fn calibrate(
         sigma_p,
         robust: settings.robust,
     };
-    residuals(&ctx, &system, &planes, &mut resid);
+    residuals_tv(&ctx, &system, tv_model.as_ref(), &planes, &mut resid);
     sigma_hat = robust_scale(&resid, &mut scratch);
     let Covariance {
         lin,
@@ -1269,9 +1887,21 @@ pub fn calibrate(
         sig_formal,
         sig_cluster,
         sig,
-    } = covariance(&ctx, &system, &unknowns, &planes, sigma_hat, settings);
-    let k = lin.k;
-    let redundancy = lin.used.saturating_sub(k + 3 * planes.len()).max(1);
+        formal,
+        sandwich,
+    } = covariance(
+        &ctx,
+        &system,
+        &unknowns,
+        tv_model.as_ref(),
+        &planes,
+        sigma_hat,
+        settings,
+    );
+    let k_all = lin.k;
+    let k = unknowns.len();
+    let n_constraints = constraints.as_ref().map_or(0, |c| c.nrows().min(k_all));
+    let redundancy = lin.used.saturating_sub(k_all + 3 * planes.len() - n_constraints).max(1);
     let (_, outliers) = robust_cost(&resid, sigma_hat, settings.robust);
     let correlation = (0..k)
         .map(|i| {
@@ -1287,6 +1917,19 @@ pub fn calibrate(
                 .collect()
         })
         .collect();
+    let time_varying = tv_model.map(|model| {
+        time_varying_result(
+            model,
+            &global_span(&unknowns),
+            k,
+            &sol.inverse,
+            &sig,
+            &sig_formal,
+            &sig_cluster,
+            &formal,
+            &sandwich,
+        )
+    });
     let estimates: Vec<Estimate> = unknowns
         .iter()
         .zip(&sig)
@@ -1331,9 +1974,155 @@ pub fn calibrate(
         design_merges,
         warnings,
         selection,
+        time_varying,
         system,
         patch_set: set,
     })
+}
+
+/// The per-strip results: estimates with σ, their largest correlations with the system
+/// parameters, and the covariance of the time-varying unknowns for the correction curves.
+#[allow(clippy::too_many_arguments)]
+fn time_varying_result(
+    model: TvModel,
+    span: &GlobalSpan,
+    k: usize,
+    inverse: &DMatrix<f64>,
+    sig: &[f64],
+    sig_formal: &[f64],
+    sig_cluster: &[f64],
+    formal: &DMatrix<f64>,
+    sandwich: &DMatrix<f64>,
+) -> TimeVaryingResult {
+    let n = model.len();
+    let corr = |i: usize, j: usize| {
+        let d = (inverse[(i, i)] * inverse[(j, j)]).sqrt();
+        if d > 0.0 {
+            (inverse[(i, j)] / d).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        }
+    };
+    let coefficients: Vec<TvEstimate> = model
+        .describe()
+        .into_iter()
+        .enumerate()
+        .map(|(j, u)| {
+            let i = k + j;
+            TvEstimate {
+                estimate: model.coefficients[j],
+                sigma: sig[i],
+                sigma_formal: sig_formal[i],
+                sigma_cluster: sig_cluster[i],
+                correlation_with_system: (0..k).map(|s| corr(i, s)).collect(),
+                unknown: u,
+            }
+        })
+        .collect();
+    let max_abs_correlation_with_system = coefficients
+        .iter()
+        .flat_map(|c| c.correlation_with_system.iter().map(|x| x.abs()))
+        .fold(0.0, f64::max);
+    // The covariance behind the reported σ: the cluster-robust one where it is the larger (as for
+    // the system parameters), else the formal one.
+    let use_sandwich = (0..n).all(|j| sandwich[(k + j, k + j)].is_finite())
+        && (0..n).map(|j| sandwich[(k + j, k + j)]).sum::<f64>() > (0..n).map(|j| formal[(k + j, k + j)]).sum::<f64>();
+    let source = if use_sandwich { sandwich } else { formal };
+    let covariance: Vec<f64> = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| source[(k + i, k + j)])
+        .collect();
+    let (_, constraints) = model.constraints_for(span);
+    TimeVaryingResult {
+        terms: model
+            .request
+            .terms
+            .iter()
+            .map(|(kind, m)| TvTerm {
+                kind: kind.name().to_string(),
+                model: *m,
+            })
+            .collect(),
+        strips: model.strips.clone(),
+        constraints,
+        coefficients,
+        max_abs_correlation_with_system,
+        covariance_source: if use_sandwich { "cluster-robust" } else { "formal" },
+        covariance,
+        model,
+    }
+}
+
+/// A term of the time-varying model.
+#[derive(Clone, Debug, Serialize)]
+pub struct TvTerm {
+    /// `ins_attitude` or `gnss_bias`.
+    pub kind: String,
+    /// Its time basis.
+    #[serde(flatten)]
+    pub model: crate::timevarying::DriftModel,
+}
+
+/// One estimated per-strip coefficient.
+#[derive(Clone, Debug, Serialize)]
+pub struct TvEstimate {
+    /// What it is (name, strip, kind, axis, basis, unit, typical size).
+    #[serde(flatten)]
+    pub unknown: TvUnknown,
+    /// The estimate, in `unit`.
+    pub estimate: f64,
+    /// Its standard deviation: the larger of the formal and the cluster-robust one.
+    pub sigma: f64,
+    /// Formal standard deviation.
+    pub sigma_formal: f64,
+    /// Cluster-robust standard deviation.
+    pub sigma_cluster: f64,
+    /// Correlation with each system estimate (in the order of `estimates`).
+    pub correlation_with_system: Vec<f64>,
+}
+
+/// The per-strip time-varying trajectory corrections of a calibration.
+#[derive(Clone, Debug, Serialize)]
+pub struct TimeVaryingResult {
+    /// The terms estimated.
+    pub terms: Vec<TvTerm>,
+    /// The strips and their times.
+    pub strips: Vec<StripTime>,
+    /// The constraints that keep the per-strip constants apart from the system parameters.
+    pub constraints: Vec<String>,
+    /// The coefficients.
+    pub coefficients: Vec<TvEstimate>,
+    /// Largest |correlation| of a coefficient with a system estimate.
+    pub max_abs_correlation_with_system: f64,
+    /// Which covariance the correction σ below come from (`cluster-robust` or `formal`).
+    pub covariance_source: &'static str,
+    /// Covariance of the coefficients (row-major, n × n).
+    #[serde(skip)]
+    pub covariance: Vec<f64>,
+    /// The model with the estimated coefficients (to apply the corrections).
+    #[serde(skip)]
+    pub model: TvModel,
+}
+
+impl TimeVaryingResult {
+    /// The correction of strip `id` at time `t`, with its standard deviations: INS attitude (deg,
+    /// N, E, D) and GNSS bias (m, N, E, D); `None` for a strip not in the model.
+    pub fn correction_at(&self, id: u16, t: f64) -> Option<([f64; 3], [f64; 3], [f64; 3], [f64; 3])> {
+        let k = self.model.strip_of(id)?;
+        let (ins, gnss) = self.model.correction(k, t);
+        let mut s_ins = [f64::NAN; 3];
+        let mut s_gnss = [f64::NAN; 3];
+        for (ti, (kind, _)) in self.model.request.terms.iter().enumerate() {
+            for axis in 0..3 {
+                let s = self.model.correction_sigma(&self.covariance, k, ti, axis, t);
+                match kind {
+                    crate::timevarying::TvKind::InsAttitude => s_ins[axis] = s,
+                    crate::timevarying::TvKind::GnssBias => s_gnss[axis] = s,
+                }
+            }
+        }
+        Some((ins, gnss, s_ins, s_gnss))
+    }
 }
 
 #[cfg(test)]

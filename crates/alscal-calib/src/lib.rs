@@ -13,6 +13,8 @@
 //! - [`unknowns`]: the identities of MODEL.md section 7 merged into combined parameters;
 //! - [`stats`]: strip-to-strip discrepancies before and after, on the same pulses;
 //! - [`control`]: control targets from CSV; [`survey`]: the data and the local frame;
+//! - [`timevarying`]: per-strip INS attitude and GNSS bias corrections in time (constant,
+//!   linear, B-spline; Glira et al. 2016), estimated beside the system parameters;
 //! - [`synthetic`]: surveys with known truth over planar scenes, for tests and benchmarks;
 //! - [`report`]: `calibration.json` and a self-contained HTML report.
 #![warn(missing_docs)]
@@ -25,6 +27,7 @@ pub mod report;
 pub mod stats;
 pub mod survey;
 pub mod synthetic;
+pub mod timevarying;
 pub mod unknowns;
 
 pub use adjust::{calibrate, Calibration, ControlTarget, Robust, Settings};

@@ -12,6 +12,7 @@
 use crate::adjust::ControlTarget;
 use crate::patches::{fit_plane, PatchSet};
 use crate::survey::Survey;
+use crate::timevarying::TvModel;
 use alscal_model::georef::Georeferencer;
 use alscal_model::system::SystemModel;
 use nalgebra::{Matrix3, Vector3};
@@ -139,6 +140,17 @@ pub fn discrepancies(
     set: &PatchSet,
     controls: &[ControlTarget],
 ) -> Discrepancies {
+    discrepancies_tv(survey, system, None, set, controls)
+}
+
+/// As [`discrepancies`], with the per-strip trajectory corrections of `tv` applied.
+pub fn discrepancies_tv(
+    survey: &Survey,
+    system: &SystemModel,
+    tv: Option<&TvModel>,
+    set: &PatchSet,
+    controls: &[ControlTarget],
+) -> Discrepancies {
     let geo = Georeferencer::new(system);
     let outs: Vec<PatchOut> = set
         .patches
@@ -148,7 +160,12 @@ pub fn discrepancies(
             let obs = &set.obs[p.start as usize..p.end as usize];
             let pts: Vec<(u16, Vector3<f64>)> = obs
                 .iter()
-                .map(|&i| (survey.strips[i as usize], survey.point(&geo, i as usize, &mut hint)))
+                .map(|&i| {
+                    (
+                        survey.strips[i as usize],
+                        survey.point_tv(&geo, tv, i as usize, &mut hint),
+                    )
+                })
                 .collect();
             let mut out = PatchOut {
                 heights: Vec::new(),

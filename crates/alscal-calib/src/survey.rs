@@ -6,9 +6,11 @@
 //! the rigid map `x = R_ENU (P_W − O)` (metres, exact: no projection distortion).
 
 use crate::error::CalibError;
-use alscal_model::frames::{Ecef, Vector};
+use crate::timevarying::TvModel;
+use alscal_model::frames::{Ecef, Rotation, Vector};
 use alscal_model::geodesy::{ecef_to_geodetic, r_ecef_enu};
 use alscal_model::georef::{Georeferencer, Measurement};
+use alscal_model::rotation::RollPitchYaw;
 use alscal_model::system::SystemModel;
 use alscal_model::trajectory::Trajectory;
 use nalgebra::{Matrix3, Vector3};
@@ -127,6 +129,25 @@ impl Survey {
     /// Georeferences every measurement with `system` into the local frame, in parallel, into `out`
     /// (resized; no allocation when it already has the length).
     pub fn georeference_into(&self, system: &SystemModel, out: &mut Vec<[f64; 3]>) {
+        self.georeference_into_tv(system, None, out)
+    }
+
+    /// As [`Survey::georeference_into`], with the per-strip trajectory corrections of `tv` applied.
+    pub fn georeference_into_tv(&self, system: &SystemModel, tv: Option<&TvModel>, out: &mut Vec<[f64; 3]>) {
+        let Some(tv) = tv else {
+            return self.georeference_plain(system, out);
+        };
+        let geo = Georeferencer::new(system);
+        out.resize(self.measurements.len(), [0.0; 3]);
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+            let mut hint = 0;
+            for (j, x) in o.iter_mut().enumerate() {
+                *x = self.point_tv(&geo, Some(tv), c * CHUNK + j, &mut hint).into();
+            }
+        });
+    }
+
+    fn georeference_plain(&self, system: &SystemModel, out: &mut Vec<[f64; 3]>) {
         let geo = Georeferencer::new(system);
         out.resize(self.measurements.len(), [0.0; 3]);
         out.par_chunks_mut(CHUNK)
@@ -151,4 +172,31 @@ impl Survey {
             Err(_) => Vector3::repeat(f64::NAN),
         }
     }
+
+    /// The local point of measurement `i` with the per-strip corrections of `tv` (if any):
+    /// `ΔR_NG → ΔR_NG · D_k(t)`, `Δ_NED → Δ_NED + g_k(t)` ([`crate::timevarying`]).
+    #[inline]
+    pub fn point_tv(&self, geo: &Georeferencer, tv: Option<&TvModel>, i: usize, hint: &mut usize) -> Vector3<f64> {
+        let Some(tv) = tv else {
+            return self.point(geo, i, hint);
+        };
+        let Some(k) = tv.strip_of(self.strips[i]) else {
+            return self.point(geo, i, hint);
+        };
+        let m = &self.measurements[i];
+        let (ins, gnss) = tv.correction(k, m.time);
+        let g = corrected(geo, &ins, &gnss);
+        self.point(&g, i, hint)
+    }
+}
+
+/// A georeferencer with a trajectory correction folded in: INS attitude `ins` (degrees about north,
+/// east, down; `ΔR_NG · D`) and GNSS bias `gnss` (metres, north, east, down; added to `Δ_NED`).
+#[inline]
+pub fn corrected(geo: &Georeferencer, ins: &[f64; 3], gnss: &[f64; 3]) -> Georeferencer {
+    let d = RollPitchYaw::new(ins[0].to_radians(), ins[1].to_radians(), ins[2].to_radians()).matrix();
+    let mut g = *geo;
+    g.dr_ng = Rotation::from_matrix(geo.dr_ng.m * d);
+    g.gnss_bias = Vector::from_raw(geo.gnss_bias.v + Vector3::from(*gnss));
+    g
 }

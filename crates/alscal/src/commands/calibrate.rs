@@ -1,16 +1,18 @@
 //! `alscal calibrate`: estimate the systematic errors from the strips' overlaps (and control
 //! targets), write the calibrated system file and a report (issue 6; docs/calibration.md).
 
-use alscal_calib::adjust::{calibrate, Calibration, Robust, Settings};
+use alscal_calib::adjust::{calibrate_tv, Calibration, Robust, Settings};
 use alscal_calib::control::read_control;
-use alscal_calib::report::{html, CalibrationDocument};
-use alscal_calib::stats::{discrepancies, Discrepancies};
+use alscal_calib::report::{corrected_trajectory, corrections_csv, html, CalibrationDocument};
+use alscal_calib::stats::{discrepancies, discrepancies_tv, Discrepancies};
+use alscal_calib::timevarying::TvRequest;
 use alscal_calib::{ParamChoice, Survey};
 use alscal_formats::atomic::write_atomic;
 use alscal_formats::crs::CrsRequest;
 use alscal_formats::measurements::{MeasurementReader, MeasurementRecord};
 use alscal_formats::system::{read_system, write_system};
 use alscal_formats::trajectory::read_trajectory;
+use alscal_formats::trajectory::write_trajectory_csv;
 use alscal_model::prelude::*;
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
@@ -73,6 +75,25 @@ pub struct CalibrateArgs {
     /// Most strip-to-strip observations (points on patches); beyond it patches are thinned evenly.
     #[arg(long, value_name = "N", default_value_t = 400_000)]
     pub max_observations: usize,
+    /// Per-strip time-varying trajectory corrections estimated beside the system parameters
+    /// (default: none): ins_attitude (INS attitude about north, east, down, deg) and/or gnss_bias
+    /// (GNSS position bias north, east, down, m), comma-separated, each optionally with its own
+    /// model as KIND:MODEL (e.g. ins_attitude:rate,gnss_bias:constant). Per-strip constants are
+    /// deviations that sum to zero in the local level and in the body frame (their common parts are
+    /// the global ins_attitude/gnss_bias_ned and boresight/lever arms). Writes
+    /// DIR/trajectory_corrections.csv and DIR/trajectory.corrected.csv; --las-out applies them.
+    #[arg(long, value_name = "KIND[:MODEL],...")]
+    pub time_varying: Option<String>,
+    /// Time model of --time-varying kinds given without one: constant (one offset per strip: deg or
+    /// m), linear (offset and rate per hour, deg/h or m/h, about the strip's middle), rate (rate
+    /// only; the strip's constant is left to the global parameters) or spline (uniform cubic
+    /// B-splines over each strip, see --knot-interval).
+    #[arg(long, value_name = "MODEL", default_value = "linear", requires = "time_varying")]
+    pub drift: String,
+    /// Longest knot interval of the spline model, seconds (each strip is divided evenly into
+    /// intervals no longer than this).
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, requires = "time_varying")]
+    pub knot_interval: f64,
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
@@ -128,10 +149,30 @@ pub fn calibrate_and_write(
     settings: &Settings,
     output: &Path,
 ) -> Result<(Calibration, Discrepancies, Discrepancies)> {
+    calibrate_and_write_tv(survey, system, choice_text, None, control, settings, output)
+}
+
+/// [`calibrate_and_write`] with optional per-strip time-varying corrections; with them also writes
+/// DIR/trajectory_corrections.csv and DIR/trajectory.corrected.csv.
+pub fn calibrate_and_write_tv(
+    survey: &Survey,
+    system: &SystemModel,
+    choice_text: &str,
+    tv: Option<&TvRequest>,
+    control: &[alscal_calib::ControlTarget],
+    settings: &Settings,
+    output: &Path,
+) -> Result<(Calibration, Discrepancies, Discrepancies)> {
     let choice = ParamChoice::parse(choice_text)?;
-    let cal = calibrate(survey, system, &choice, control, settings)?;
+    let cal = calibrate_tv(survey, system, &choice, tv, control, settings)?;
     let before = discrepancies(survey, system, &cal.patch_set, control);
-    let after = discrepancies(survey, &cal.system, &cal.patch_set, control);
+    let after = discrepancies_tv(
+        survey,
+        &cal.system,
+        cal.time_varying.as_ref().map(|t| &t.model),
+        &cal.patch_set,
+        control,
+    );
     let doc = CalibrationDocument {
         tool: concat!("alscal calibrate ", env!("CARGO_PKG_VERSION")),
         params: choice_text.to_string(),
@@ -144,6 +185,14 @@ pub fn calibrate_and_write(
     write_atomic(output.join("calibration.json"), json.as_bytes())?;
     write_system(output.join("system.calibrated.toml"), &cal.system)?;
     write_atomic(output.join("report.html"), html(&doc).as_bytes())?;
+    if let Some(tv) = &cal.time_varying {
+        write_atomic(
+            output.join("trajectory_corrections.csv"),
+            corrections_csv(tv, 1.0).as_bytes(),
+        )?;
+        let corrected = corrected_trajectory(survey.trajectory.samples(), tv, cal.system.errors.si(Param::TimeOffset));
+        write_trajectory_csv(output.join("trajectory.corrected.csv"), &corrected)?;
+    }
     Ok((cal, before, after))
 }
 
@@ -217,7 +266,12 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     };
     settings.patches.radius = a.patch_radius;
     settings.patches.planarity = a.planarity;
-    let (cal, before, after) = calibrate_and_write(&survey, &system, &a.params, &control, &settings, &a.output)?;
+    let tv = match &a.time_varying {
+        Some(list) => Some(TvRequest::parse(list, &a.drift, a.knot_interval)?),
+        None => None,
+    };
+    let (cal, before, after) =
+        calibrate_and_write_tv(&survey, &system, &a.params, tv.as_ref(), &control, &settings, &a.output)?;
     if let Some(out) = &a.las_out {
         if a.las.len() > 1 {
             bail!("--las-out with several --las files: re-georeference each strip's DIR/las-measurements/strip<k>.alsm with alscal georef");
@@ -228,7 +282,17 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             a.output.join("las-measurements").join("strip0.alsm")
         };
         let reader = MeasurementReader::open(&source)?;
-        crate::pipeline::georeference(&trajectory, &cal.system, reader, out, CrsRequest::Utm(None), a.quiet)?;
+        // With per-strip corrections the points are georeferenced along the corrected trajectory
+        // (DIR/trajectory.corrected.csv): the calibrated system holds only the constant errors.
+        let traj = match &cal.time_varying {
+            Some(tv) => Trajectory::new(corrected_trajectory(
+                trajectory.samples(),
+                tv,
+                cal.system.errors.si(Param::TimeOffset),
+            ))?,
+            None => trajectory.clone(),
+        };
+        crate::pipeline::georeference(&traj, &cal.system, reader, out, CrsRequest::Utm(None), a.quiet)?;
     }
     print_summary(&cal, &before, &after, &a.output);
     Ok(())
@@ -254,6 +318,64 @@ pub fn print_summary(cal: &Calibration, before: &Discrepancies, after: &Discrepa
     }
     for m in &cal.design_merges {
         println!("  merged: {m}");
+    }
+    if let Some(tv) = &cal.time_varying {
+        let terms: Vec<String> = tv
+            .terms
+            .iter()
+            .map(|t| format!("{} {}", t.kind, t.model.name()))
+            .collect();
+        println!(
+            "per-strip trajectory corrections ({}; largest |correlation| with a system estimate {:.3}):",
+            terms.join(", "),
+            tv.max_abs_correlation_with_system
+        );
+        for st in &tv.strips {
+            let coeffs: Vec<String> = tv
+                .coefficients
+                .iter()
+                .filter(|c| c.unknown.strip == st.strip && !c.unknown.basis.starts_with("spline"))
+                .map(|c| {
+                    format!(
+                        "{}.{}.{} {:+.5}±{:.5} {}",
+                        c.unknown.kind_name(),
+                        c.unknown.axis,
+                        c.unknown.basis,
+                        c.estimate,
+                        c.sigma,
+                        c.unknown.unit
+                    )
+                })
+                .collect();
+            let mut line = format!("  strip {} (heading {:.0}°):", st.strip, st.heading_deg);
+            if coeffs.is_empty() {
+                // Splines: the largest correction over the strip per kind and axis.
+                let mut max = [[0.0f64; 3]; 2];
+                let n = 50;
+                for i in 0..=n {
+                    let t = st.t0 + (st.t1 - st.t0) * i as f64 / n as f64;
+                    if let Some((ins, gnss, _, _)) = tv.correction_at(st.strip, t) {
+                        for q in 0..3 {
+                            max[0][q] = max[0][q].max(ins[q].abs());
+                            max[1][q] = max[1][q].max(gnss[q].abs());
+                        }
+                    }
+                }
+                line.push_str(&format!(
+                    " max |INS| N/E/D {:.5}/{:.5}/{:.5} deg, max |GNSS| N/E/D {:.4}/{:.4}/{:.4} m",
+                    max[0][0], max[0][1], max[0][2], max[1][0], max[1][1], max[1][2]
+                ));
+            } else {
+                line.push(' ');
+                line.push_str(&coeffs.join(", "));
+            }
+            println!("{line}");
+        }
+        println!(
+            "  per-strip corrections: {} and {} (system.calibrated.toml holds only the constant errors)",
+            output.join("trajectory_corrections.csv").display(),
+            output.join("trajectory.corrected.csv").display()
+        );
     }
     for w in &cal.warnings {
         println!("  warning: {w}");
