@@ -306,6 +306,15 @@ pub struct Calibration {
     /// The final patches (for discrepancy statistics).
     #[serde(skip)]
     pub patch_set: PatchSet,
+    /// The unknowns as estimated.
+    #[serde(skip)]
+    pub(crate) unknowns: Vec<Unknown>,
+    /// The planes at the solution.
+    #[serde(skip)]
+    pub(crate) planes: Vec<PlaneState>,
+    /// The robust residual scale at the solution.
+    #[serde(skip)]
+    pub(crate) sigma_hat: f64,
 }
 
 /// Everything the linearisation reads.
@@ -1619,6 +1628,178 @@ pub fn calibrate_tv(
     controls: &[ControlTarget],
     settings: &Settings,
 ) -> Result<Calibration, CalibError> {
+    let first = calibrate_with(survey, system0, choice, None, tv_request, controls, settings)?;
+    if *choice != ParamChoice::Auto || tv_request.is_some() {
+        // With per-strip corrections the choice stays the design analysis's (formal σ): the
+        // repetition below does not carry the per-strip unknowns.
+        return Ok(first);
+    }
+    // `--params auto` with the σ the adjustment reports: the design analysis chose with the formal
+    // σ (all it has before any residual exists); at the solution the reported σ (the larger of the
+    // formal and the cluster-robust one) is known, and the same forward selection is repeated with
+    // it. A parameter it no longer admits is left out and the calibration run again from the start.
+    let Some(report) = &first.selection else {
+        return Ok(first);
+    };
+    match honest_reselection(survey, &first, settings) {
+        None => Ok(first),
+        Some((keep, exclusions)) => {
+            let mut report = report.clone();
+            let dropped: Vec<String> = exclusions.iter().map(|e| e.name.clone()).collect();
+            report.recommended.retain(|r| {
+                !dropped.iter().any(|d| {
+                    r.name == *d || d.starts_with(&format!("{}+", r.name)) || d.starts_with(&format!("{}-", r.name))
+                })
+            });
+            report.excluded.extend(exclusions);
+            calibrate_with(
+                survey,
+                system0,
+                choice,
+                Some((keep, report, first.design_merges.clone())),
+                tv_request,
+                controls,
+                settings,
+            )
+        }
+    }
+}
+
+/// The auto choice fixed in advance: unknowns, the design report and its merges.
+type FixedChoice = (Vec<Unknown>, CorrelationReport, Vec<String>);
+
+/// Repeats the auto choice's forward selection (the chosen unknowns in the design analysis's
+/// order of decreasing sensitivity, each kept while every σ stays at most `max_sigma_ratio` × its
+/// typical size) with the σ the adjustment reports at the solution of `cal`: σ0 times the formal one
+/// and the cluster-robust sandwich, the larger. `None` if it keeps them all.
+fn honest_reselection(
+    survey: &Survey,
+    cal: &Calibration,
+    settings: &Settings,
+) -> Option<(Vec<Unknown>, Vec<alscal_sensitivity::correlation::Exclusion>)> {
+    let unknowns = &cal.unknowns;
+    let ctx = Ctx {
+        survey,
+        set: &cal.patch_set,
+        sigma_p: cal.sigma_point_apriori,
+        robust: settings.robust,
+    };
+    let lin = linearize_clustered(
+        &ctx,
+        &cal.system,
+        unknowns,
+        &cal.planes,
+        cal.sigma_hat,
+        Some(settings.cluster_seconds),
+    );
+    let n = unknowns.len();
+    let nc = lin.clusters.len();
+    if nc < 2 {
+        return None;
+    }
+    let solve = |set: &[usize]| -> Option<(DMatrix<f64>, Vec<f64>)> {
+        let m = set.len();
+        let s = DMatrix::from_fn(m, m, |i, j| lin.s[set[i] * n + set[j]]);
+        let d: Vec<f64> = (0..m).map(|i| s[(i, i)]).collect();
+        if d.iter().any(|x| !(*x > 0.0)) {
+            return None;
+        }
+        let c = DMatrix::from_fn(m, m, |i, j| s[(i, j)] / (d[i] * d[j]).sqrt());
+        let eig = c.symmetric_eigen();
+        let (mx, mn) = eig
+            .eigenvalues
+            .iter()
+            .fold((0.0f64, f64::INFINITY), |(a, b), &e| (a.max(e), b.min(e)));
+        if !(mn > 1e-9 * mx) {
+            return None;
+        }
+        let mut ci = DMatrix::<f64>::zeros(m, m);
+        for (k, &ev) in eig.eigenvalues.iter().enumerate() {
+            let v = eig.eigenvectors.column(k);
+            ci += v * v.transpose() / ev;
+        }
+        let inv = DMatrix::from_fn(m, m, |i, j| ci[(i, j)] / (d[i] * d[j]).sqrt());
+        let mut meat = DMatrix::<f64>::zeros(m, m);
+        for g in &lin.clusters {
+            for i in 0..m {
+                for j in 0..m {
+                    meat[(i, j)] += g[set[i]] * g[set[j]];
+                }
+            }
+        }
+        let sandwich = &inv * meat * &inv * (nc as f64 / (nc as f64 - 1.0));
+        let sig = (0..m)
+            .map(|i| (inv[(i, i)].max(0.0).sqrt() * cal.sigma0).max(sandwich[(i, i)].max(0.0).sqrt()))
+            .collect();
+        Some((inv, sig))
+    };
+    // Leaving `i` out shifts the kept parameters by S_KK⁻¹ S_Ki δ_i for an error δ_i of `i`: at its
+    // typical size, is any shift larger than that parameter's reported σ? (The issue's example: a
+    // separable 4 cm lever arm left out moves boresight pitch by 0.003°.)
+    let omission_matters = |kept: &[usize], i: usize| -> bool {
+        let Some((inv, sig)) = solve(kept) else {
+            return true;
+        };
+        let m = kept.len();
+        (0..m).any(|a| {
+            let shift: f64 = (0..m).map(|b| inv[(a, b)] * lin.s[kept[b] * n + i]).sum::<f64>() * unknowns[i].typical();
+            shift.abs() > sig[a]
+        })
+    };
+    let mut kept: Vec<usize> = Vec::new();
+    let mut exclusions = Vec::new();
+    for i in 0..n {
+        let mut trial = kept.clone();
+        trial.push(i);
+        let ok = solve(&trial).map(|(_, sg)| {
+            trial
+                .iter()
+                .zip(&sg)
+                .map(|(&j, s)| (j, s / unknowns[j].typical()))
+                .find(|(_, r)| *r > settings.max_sigma_ratio)
+        });
+        match ok {
+            Some(None) => kept.push(i),
+            // Weak, but leaving it out would bias what is kept by more than its σ: keep it, as the
+            // formal choice did (it is separable; its σ is reported).
+            Some(Some(_)) if !kept.is_empty() && omission_matters(&kept, i) => kept.push(i),
+            Some(Some((j, ratio))) => exclusions.push(alscal_sensitivity::correlation::Exclusion {
+                name: unknowns[i].name.clone(),
+                partner: (j != i).then(|| unknowns[j].name.clone()),
+                correlation: None,
+                sigma_ratio: ratio,
+                reason: format!(
+                    "too weakly determined with the σ the adjustment reports (cluster-robust, navigation errors \
+                     correlated along the flight): {} would have σ = {:.2} × its typical size (limit {}), and \
+                     leaving it out moves no other estimate by more than its σ",
+                    unknowns[j].name, ratio, settings.max_sigma_ratio
+                ),
+            }),
+            None => exclusions.push(alscal_sensitivity::correlation::Exclusion {
+                name: unknowns[i].name.clone(),
+                partner: None,
+                correlation: None,
+                sigma_ratio: f64::INFINITY,
+                reason: "not determined beside the parameters chosen before it".into(),
+            }),
+        }
+    }
+    if exclusions.is_empty() || kept.is_empty() {
+        return None;
+    }
+    Some((kept.into_iter().map(|i| unknowns[i].clone()).collect(), exclusions))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn calibrate_with(
+    survey: &Survey,
+    system0: &SystemModel,
+    choice: &ParamChoice,
+    fixed: Option<FixedChoice>,
+    tv_request: Option<&TvRequest>,
+    controls: &[ControlTarget],
+    settings: &Settings,
+) -> Result<Calibration, CalibError> {
     let mut tv_model = match tv_request {
         Some(r) => {
             let times: Vec<f64> = survey.measurements.iter().map(|m| m.time).collect();
@@ -1665,9 +1846,14 @@ pub fn calibrate_tv(
         residuals(&ctx, system0, &planes, &mut resid);
         sigma_hat = robust_scale(&resid, &mut scratch);
     }
-    let mut unknowns = match choice {
-        ParamChoice::List(names) => resolve_list(names, system0)?,
-        ParamChoice::Auto => {
+    let mut unknowns = match (choice, fixed) {
+        (_, Some((u, report, merges))) => {
+            design_merges.extend(merges);
+            selection = Some(report);
+            u
+        }
+        (ParamChoice::List(names), None) => resolve_list(names, system0)?,
+        (ParamChoice::Auto, None) => {
             let ctx = Ctx {
                 survey,
                 set: &set,
@@ -1977,6 +2163,9 @@ pub fn calibrate_tv(
         time_varying,
         system,
         patch_set: set,
+        unknowns,
+        planes,
+        sigma_hat,
     })
 }
 
