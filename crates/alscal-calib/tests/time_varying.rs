@@ -80,7 +80,13 @@ struct Data {
     survey: Survey,
 }
 
-fn simulate() -> Data {
+/// The simulated survey, made once for the tests of this file.
+fn simulate() -> &'static Data {
+    static DATA: std::sync::OnceLock<Data> = std::sync::OnceLock::new();
+    DATA.get_or_init(make)
+}
+
+fn make() -> Data {
     let sim = Simulation::prepare(&scenario()).unwrap();
     let mut records: Vec<PulseRecord> = Vec::new();
     sim.run(&mut records, &mut |_| {}).unwrap();
@@ -434,4 +440,54 @@ fn a_per_strip_ins_offset_beside_an_along_track_lever_arm_is_reported() {
         }
         other => panic!("expected Unobservable, got {other}"),
     }
+}
+
+#[test]
+fn the_corrected_trajectory_reproduces_the_corrected_points() {
+    // docs/calibration.md: the per-strip corrections are applied by writing a corrected trajectory
+    // (R_NG ← D R_NG, t_W ← t_W + R_GW g) that the calibrated system georeferences as usual. Check it
+    // against the model's own corrected points (Survey::point_tv) with large corrections: the two
+    // differ by the turn of the local level over the shift (1.6·10⁻⁸ rad per 10 cm, 0.05 mm at 1 km
+    // for 3 m) and the interpolation of a correction linear in time between 200 Hz samples (exact for
+    // positions, second order for attitude): 1 mm is ample and far below any correction's effect.
+    use alscal_calib::adjust::TimeVaryingResult;
+    use alscal_calib::report::corrected_trajectory;
+    use alscal_model::georef::Georeferencer;
+    let d = simulate();
+    let times: Vec<f64> = d.survey.measurements.iter().map(|m| m.time).collect();
+    let req = TvRequest::parse("ins_attitude:linear,gnss_bias:linear", "linear", 10.0).unwrap();
+    let mut model = TvModel::new(req, &times, &d.survey.strips, &d.survey.trajectory).unwrap();
+    for (i, c) in model.coefficients.iter_mut().enumerate() {
+        // Offsets up to 0.3° and 3 m, rates up to 20 °/h and 50 m/h, varied per coefficient.
+        *c = [0.3, 20.0, -2.0, 50.0, 0.1, -10.0, 3.0, -30.0][i % 8] * if i % 3 == 0 { -1.0 } else { 1.0 };
+    }
+    let n = model.len();
+    let tv = TimeVaryingResult {
+        terms: Vec::new(),
+        strips: model.strips.clone(),
+        constraints: Vec::new(),
+        coefficients: Vec::new(),
+        max_abs_correlation_with_system: 0.0,
+        covariance_source: "formal",
+        covariance: vec![0.0; n * n],
+        model: model.clone(),
+    };
+    let system = &d.sim.nominal_system;
+    let samples = corrected_trajectory(d.survey.trajectory.samples(), &tv, 0.0);
+    let corrected = Trajectory::new(samples).unwrap();
+    let geo = Georeferencer::new(system);
+    let mut worst = 0.0f64;
+    let mut moved = 0.0f64;
+    let mut hint = 0;
+    for i in (0..d.survey.len()).step_by(997) {
+        let a = d.survey.point_tv(&geo, Some(&model), i, &mut hint);
+        let plain = d.survey.point(&geo, i, &mut hint);
+        let p = geo.point(&corrected, &d.survey.measurements[i]).unwrap();
+        let b = d.survey.frame.to_local(&p);
+        worst = worst.max((a - b).norm());
+        moved = moved.max((a - plain).norm());
+    }
+    println!("largest difference {worst:.2e} m for corrections moving points by up to {moved:.2} m");
+    assert!(moved > 1.0);
+    assert!(worst < 1e-3, "{worst}");
 }
