@@ -302,7 +302,8 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
     // The tolerance is needed: the σ of a strip's constants come from the few (about 8) 2-s clusters
     // of that strip, where the sandwich estimate is biased low, and the constants share the errors of
     // the global estimates they are deviations from (the range bias here is 2.4 cm off, at 2.9σ);
-    // in this run the edge strip's vertical offset is 12 mm (9.8σ) off. docs/calibration.md says so.
+    // in this run the edge strip's vertical offset is 12 mm (4.6σ with the per-strip small-sample
+    // factor) off, every other coefficient within 3σ. docs/calibration.md says so.
     for c in &tv.coefficients {
         let k = tv.model.strip_of(c.unknown.strip).unwrap();
         let axis = ["n", "e", "d"].iter().position(|a| *a == c.unknown.axis).unwrap();
