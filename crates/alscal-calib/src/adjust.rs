@@ -682,9 +682,7 @@ fn linearize_tv(
             let mut idx = [0u32; MAX_ROW];
             let mut val = [0.0f64; MAX_ROW];
             let mut act = [(0u8, 0u8, 0u32, 0.0f64); 24];
-            for pi in p0..p1 {
-                let patch = &ctx.set.patches[pi];
-                let pl = &planes[pi];
+            for (patch, pl) in ctx.set.patches[p0..p1].iter().zip(&planes[p0..p1]) {
                 let n_ecef = frame.r.transpose() * pl.n;
                 let mut npp = Matrix3::<f64>::zeros();
                 let mut bp = Vector3::<f64>::zeros();
@@ -1701,7 +1699,7 @@ fn honest_reselection(
         let m = set.len();
         let s = DMatrix::from_fn(m, m, |i, j| lin.s[set[i] * n + set[j]]);
         let d: Vec<f64> = (0..m).map(|i| s[(i, i)]).collect();
-        if d.iter().any(|x| !(*x > 0.0)) {
+        if d.iter().any(|x| x.is_nan() || *x <= 0.0) {
             return None;
         }
         let c = DMatrix::from_fn(m, m, |i, j| s[(i, j)] / (d[i] * d[j]).sqrt());
@@ -1710,7 +1708,7 @@ fn honest_reselection(
             .eigenvalues
             .iter()
             .fold((0.0f64, f64::INFINITY), |(a, b), &e| (a.max(e), b.min(e)));
-        if !(mn > 1e-9 * mx) {
+        if mn.is_nan() || mn <= 1e-9 * mx {
             return None;
         }
         let mut ci = DMatrix::<f64>::zeros(m, m);
@@ -2270,6 +2268,9 @@ pub struct TvEstimate {
     pub correlation_with_system: Vec<f64>,
 }
 
+/// A correction at one time: INS attitude (deg, N, E, D), GNSS bias (m, N, E, D), and their σ.
+pub type CorrectionAt = ([f64; 3], [f64; 3], [f64; 3], [f64; 3]);
+
 /// The per-strip time-varying trajectory corrections of a calibration.
 #[derive(Clone, Debug, Serialize)]
 pub struct TimeVaryingResult {
@@ -2296,7 +2297,7 @@ pub struct TimeVaryingResult {
 impl TimeVaryingResult {
     /// The correction of strip `id` at time `t`, with its standard deviations: INS attitude (deg,
     /// N, E, D) and GNSS bias (m, N, E, D); `None` for a strip not in the model.
-    pub fn correction_at(&self, id: u16, t: f64) -> Option<([f64; 3], [f64; 3], [f64; 3], [f64; 3])> {
+    pub fn correction_at(&self, id: u16, t: f64) -> Option<CorrectionAt> {
         let k = self.model.strip_of(id)?;
         let (ins, gnss) = self.model.correction(k, t);
         let mut s_ins = [f64::NAN; 3];

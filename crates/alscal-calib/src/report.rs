@@ -331,8 +331,11 @@ fn sample_times(t0: f64, t1: f64, step: f64) -> Vec<f64> {
     v
 }
 
+/// One strip's curve: its label and `(time, value, σ)` samples.
+pub type Series = (String, Vec<(f64, f64, f64)>);
+
 /// A plot of one correction component against time for every strip, with its ±1σ band.
-pub fn correction_svg(title: &str, unit: &str, series: &[(String, Vec<(f64, f64, f64)>)]) -> String {
+pub fn correction_svg(title: &str, unit: &str, series: &[Series]) -> String {
     let (w, h) = (460.0, 240.0);
     let (x0, y0, pw, ph) = (70.0, 30.0, w - 90.0, h - 70.0);
     let pts = series.iter().flat_map(|(_, v)| v.iter());
@@ -452,7 +455,7 @@ pub fn time_varying_html(tv: &TimeVaryingResult) -> String {
             if !tv.model.request.axes[ti][axis] {
                 continue;
             }
-            let series: Vec<(String, Vec<(f64, f64, f64)>)> = tv
+            let series: Vec<Series> = tv
                 .strips
                 .iter()
                 .map(|st| {

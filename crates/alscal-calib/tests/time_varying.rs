@@ -18,8 +18,10 @@ const DRIFT: [f64; 3] = [4.0, -3.0, 2.0];
 const GNSS_PER_STRIP: [f64; 3] = [0.0, 0.0, 0.06];
 
 fn scenario() -> Scenario {
-    let mut s = Scenario::default();
-    s.seed = 11;
+    let mut s = Scenario {
+        seed: 11,
+        ..Scenario::default()
+    };
     s.terrain = TerrainConfig {
         kind: TerrainKind::Hills,
         height: 150.0,
@@ -236,15 +238,15 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
     let d = simulate();
     let truth_sys = &d.sim.truth_system;
     // (a) Constant-only: the drift and the strip biases bias the estimates and leave the strips apart.
-    let constant = run(&d, PARAMS, None).unwrap();
+    let constant = run(d, PARAMS, None).unwrap();
     println!("--- constant parameters only");
-    let (_, after_constant) = show(&d, &constant);
+    let (_, after_constant) = show(d, &constant);
     // (b) With the per-strip model.
-    let cal = run(&d, PARAMS, Some(MODEL)).unwrap();
+    let cal = run(d, PARAMS, Some(MODEL)).unwrap();
     println!("--- with {MODEL}");
-    let (_, after) = show(&d, &cal);
+    let (_, after) = show(d, &cal);
     let tv = cal.time_varying.as_ref().unwrap();
-    let t = truth(&d, &tv.model);
+    let t = truth(d, &tv.model);
     println!(
         "truth: boresight shift (mean body-frame INS offset) {:?} deg",
         t.boresight_shift
@@ -430,7 +432,7 @@ fn a_per_strip_ins_offset_beside_an_along_track_lever_arm_is_reported() {
     // shift of that strip (height × angle over flat ground); the along-track lever arm is such a
     // shift too (with the sign of the heading). The design cannot separate them: it must say so.
     let d = simulate();
-    let err = run(&d, &format!("{PARAMS},lever_arm_scanner.x"), Some(MODEL)).unwrap_err();
+    let err = run(d, &format!("{PARAMS},lever_arm_scanner.x"), Some(MODEL)).unwrap_err();
     println!("{err}");
     match err {
         CalibError::Unobservable { directions, .. } => {
