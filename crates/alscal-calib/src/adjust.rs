@@ -1731,20 +1731,28 @@ fn honest_reselection(
             .collect();
         Some((inv, sig))
     };
-    // Leaving `i` out shifts the kept parameters by S_KK⁻¹ S_Ki δ_i for an error δ_i of `i`: at its
-    // typical size, is any shift larger than that parameter's reported σ? (The example: a
-    // separable 4 cm lever arm left out moves boresight pitch by 0.003°.)
+    // Leaving `i` out (holding it at its input value) shifts the kept parameters by S_KK⁻¹ S_Ki δ_i:
+    // with δ_i the change the first calibration estimated for it, or its typical size if larger, is
+    // any shift larger than that parameter's reported σ? (The example: a separable 4 cm
+    // lever arm left out moves boresight pitch by 0.003°.)
+    let size = |i: usize| -> f64 {
+        let e = &cal.estimates[i];
+        (e.estimate - e.initial).abs().max(unknowns[i].typical())
+    };
     let omission_matters = |kept: &[usize], i: usize| -> bool {
         let Some((inv, sig)) = solve(kept) else {
             return true;
         };
         let m = kept.len();
         (0..m).any(|a| {
-            let shift: f64 = (0..m).map(|b| inv[(a, b)] * lin.s[kept[b] * n + i]).sum::<f64>() * unknowns[i].typical();
+            let shift: f64 = (0..m).map(|b| inv[(a, b)] * lin.s[kept[b] * n + i]).sum::<f64>() * size(i);
             shift.abs() > sig[a]
         })
     };
     let mut kept: Vec<usize> = Vec::new();
+    // Kept although weak (leaving them out would bias the others): the limit is not applied to them
+    // again when later candidates are tried.
+    let mut exempt: Vec<usize> = Vec::new();
     let mut exclusions = Vec::new();
     for i in 0..n {
         let mut trial = kept.clone();
@@ -1753,6 +1761,7 @@ fn honest_reselection(
             trial
                 .iter()
                 .zip(&sg)
+                .filter(|(j, _)| !exempt.contains(j))
                 .map(|(&j, s)| (j, s / unknowns[j].typical()))
                 .find(|(_, r)| *r > settings.max_sigma_ratio)
         });
@@ -1760,7 +1769,10 @@ fn honest_reselection(
             Some(None) => kept.push(i),
             // Weak, but leaving it out would bias what is kept by more than its σ: keep it, as the
             // formal choice did (it is separable; its σ is reported).
-            Some(Some(_)) if !kept.is_empty() && omission_matters(&kept, i) => kept.push(i),
+            Some(Some(_)) if !kept.is_empty() && omission_matters(&kept, i) => {
+                kept.push(i);
+                exempt.push(i);
+            }
             Some(Some((j, ratio))) => exclusions.push(alscal_sensitivity::correlation::Exclusion {
                 name: unknowns[i].name.clone(),
                 partner: (j != i).then(|| unknowns[j].name.clone()),
