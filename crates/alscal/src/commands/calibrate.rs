@@ -29,7 +29,7 @@ pub struct CalibrateArgs {
     /// Trajectory: SBET or CSV time,lat,lon,height,roll,pitch,heading (s, deg, m).
     #[arg(long, value_name = "FILE")]
     pub trajectory: PathBuf,
-    /// Measurements: CSV time,range,scan_angle[,intensity,return_number,strip] (s, m, deg) or .alsm.
+    /// Measurements: CSV time,range,scan_angle[,intensity,return_number,strip,along_angle] (s, m, deg, …, deg) or .alsm.
     /// The strip column separates the flight lines; without it a gap of more than 2 s starts a new strip.
     #[arg(long, value_name = "FILE", required_unless_present = "las")]
     pub measurements: Option<PathBuf>,

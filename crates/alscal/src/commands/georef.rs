@@ -17,7 +17,8 @@ pub struct GeorefArgs {
     #[arg(long, value_name = "FILE")]
     pub trajectory: PathBuf,
     /// Measurements: CSV with header time,range,scan_angle (s, m, deg) and optional
-    /// intensity,return_number,strip, or the binary .alsm format (docs/formats.md).
+    /// intensity,return_number,strip and along_angle (deg, the along-track angle of a conical
+    /// scanner; absent = 0), or the binary .alsm format (docs/formats.md).
     #[arg(long, value_name = "FILE")]
     pub measurements: PathBuf,
     /// System file (TOML): trajectory reference, lever arms (m), mounting (deg), [errors].

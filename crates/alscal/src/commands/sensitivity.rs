@@ -35,7 +35,7 @@ pub struct SensitivityArgs {
     /// Trajectory: SBET or CSV time,lat,lon,height,roll,pitch,heading (s, deg, m). Selects survey mode.
     #[arg(long, value_name = "FILE", requires_all = ["measurements", "system"])]
     pub trajectory: Option<PathBuf>,
-    /// Measurements: CSV time,range,scan_angle[,intensity,return_number,strip] (s, m, deg) or .alsm.
+    /// Measurements: CSV time,range,scan_angle[,intensity,return_number,strip,along_angle] (s, m, deg, …, deg) or .alsm.
     /// With a strip column the figures are also given per strip.
     #[arg(long, value_name = "FILE", requires = "trajectory")]
     pub measurements: Option<PathBuf>,

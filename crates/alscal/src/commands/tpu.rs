@@ -40,7 +40,8 @@ pub struct TpuArgs {
     #[arg(long, value_name = "FILE")]
     pub trajectory: PathBuf,
     /// Measurements: CSV with header time,range,scan_angle (s, m, deg) and optional
-    /// intensity,return_number,strip, or the binary .alsm format (docs/formats.md).
+    /// intensity,return_number,strip and along_angle (deg, the along-track angle of a conical
+    /// scanner; absent = 0), or the binary .alsm format (docs/formats.md).
     #[arg(long, value_name = "FILE")]
     pub measurements: Option<PathBuf>,
     /// Instead of measurements: LAS/LAZ points with GPS time and a CRS; their ranges and scan angles
