@@ -168,6 +168,27 @@ pub struct ControlTarget {
     pub sigma: f64,
     /// For a control plane: its normal and extent (metres); the normal is then held (with a prior).
     pub plane: Option<(Vector3<f64>, f64)>,
+    /// For a control plane: its points in file order, the outline of the surveyed face (local
+    /// frame); only strip points inside it observe the plane. Empty for a control point.
+    pub outline: Vec<Vector3<f64>>,
+}
+
+/// True if `q` projects inside the polygon `outline` on the plane of normal `n` (even-odd rule).
+fn inside_outline(outline: &[Vector3<f64>], n: &Vector3<f64>, q: &Vector3<f64>) -> bool {
+    let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let e1 = n.cross(&helper).normalize();
+    let e2 = n.cross(&e1);
+    let (qx, qy) = (e1.dot(q), e2.dot(q));
+    let mut inside = false;
+    let m = outline.len();
+    for i in 0..m {
+        let (a, b) = (&outline[i], &outline[(i + 1) % m]);
+        let (ax, ay, bx, by) = (e1.dot(a), e2.dot(a), e1.dot(b), e2.dot(b));
+        if (ay > qy) != (by > qy) && qx < ax + (qy - ay) * (bx - ax) / (by - ay) {
+            inside = !inside;
+        }
+    }
+    inside
 }
 
 /// A control target's prior on its plane: σ of the offset, and optionally the target normal with the
@@ -1319,7 +1340,11 @@ fn add_controls(
     let mut buf = Vec::new();
     let radius = set.radius.max(2.0) * 1.5;
     for (ci, c) in controls.iter().enumerate() {
-        let search = (radius * radius + set.gate * set.gate).sqrt();
+        let reach = match c.plane {
+            Some((_, extent)) if c.outline.len() >= 3 => extent,
+            _ => radius,
+        };
+        let search = (reach * reach + set.gate * set.gate).sqrt();
         let mut obs = Vec::new();
         let mut normal = c.plane.map(|(n, _)| n);
         let mut nstrips = 0u16;
@@ -1329,8 +1354,17 @@ fn add_controls(
                 .iter()
                 .copied()
                 .filter(|&i| {
-                    let d = Vector3::from(points[i as usize]) - c.position;
-                    d.xy().norm() <= radius && d.z.abs() <= set.gate
+                    let q = Vector3::from(points[i as usize]);
+                    let d = q - c.position;
+                    match c.plane {
+                        // A surveyed face: the points inside its outline, within the gate across it
+                        // (not a disc around its centroid, which on a roof reaches the other face,
+                        // the eaves and the ground, and biased roll by 0.00017° on hilly ground).
+                        Some((n, _)) if c.outline.len() >= 3 => {
+                            n.dot(&d).abs() <= set.gate && inside_outline(&c.outline, &n, &q)
+                        }
+                        _ => d.xy().norm() <= radius && d.z.abs() <= set.gate,
+                    }
                 })
                 .collect();
             if sel.len() < settings.min_points {
@@ -2332,6 +2366,38 @@ impl TimeVaryingResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_surveyed_face_is_observed_inside_its_outline_only() {
+        // A 10 m × 6 m roof face sloping 35° (corners in order), and points on its plane inside,
+        // just outside each edge, and beyond the ridge.
+        let (s, c) = 35f64.to_radians().sin_cos();
+        let along = Vector3::x();
+        let up_slope = Vector3::new(0.0, c, s);
+        let n = along.cross(&up_slope);
+        let o = Vector3::new(100.0, 200.0, 30.0);
+        let at = |u: f64, v: f64| o + along * u + up_slope * v;
+        let outline = vec![at(0.0, 0.0), at(10.0, 0.0), at(10.0, 6.0), at(0.0, 6.0)];
+        assert!(inside_outline(&outline, &n, &at(5.0, 3.0)));
+        assert!(inside_outline(&outline, &n, &at(0.1, 5.9)));
+        for (u, v) in [(-0.1, 3.0), (10.1, 3.0), (5.0, -0.1), (5.0, 6.1), (5.0, 9.0)] {
+            assert!(!inside_outline(&outline, &n, &at(u, v)), "({u}, {v}) is outside");
+        }
+        // The test is on the projection: a point off the plane projects by its in-plane position.
+        assert!(inside_outline(&outline, &n, &(at(5.0, 3.0) + n * 0.3)));
+        // A triangle (a hipped roof's end face) and a concave outline (even-odd rule).
+        let tri = vec![at(0.0, 0.0), at(10.0, 0.0), at(5.0, 6.0)];
+        assert!(inside_outline(&tri, &n, &at(5.0, 3.0)) && !inside_outline(&tri, &n, &at(1.0, 5.0)));
+        let ell = vec![
+            at(0.0, 0.0),
+            at(10.0, 0.0),
+            at(10.0, 2.0),
+            at(2.0, 2.0),
+            at(2.0, 6.0),
+            at(0.0, 6.0),
+        ];
+        assert!(inside_outline(&ell, &n, &at(1.0, 5.0)) && !inside_outline(&ell, &n, &at(6.0, 4.0)));
+    }
     use nalgebra::DVector;
 
     #[test]

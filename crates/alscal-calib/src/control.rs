@@ -104,6 +104,7 @@ pub fn read_control(path: &Path, crs: &str, frame: &LocalFrame) -> Result<Vec<Co
                 position: members[0].1,
                 sigma,
                 plane: None,
+                outline: Vec::new(),
             }),
             2 => {
                 return Err(bad(
@@ -122,6 +123,7 @@ pub fn read_control(path: &Path, crs: &str, frame: &LocalFrame) -> Result<Vec<Co
                     position: fit.centre,
                     sigma,
                     plane: Some((fit.normal, extent)),
+                    outline: members.iter().map(|r| r.1).collect(),
                 });
             }
         }
