@@ -1171,6 +1171,70 @@ fn solve_constrained(lin: &Linearized, typ: &[f64], names: &[String], constraint
     }
 }
 
+/// MODEL.md section 7's "boresight yaw and the INS heading error are one rotation" is exact only
+/// for a level body. With the survey's mean pitch `p̄` and roll `r̄`, a rotation `δD` about the local
+/// vertical is, in the body frame, `δD cos p̄ cos r̄` about z, `−δD sin p̄` about x and
+/// `δD cos p̄ sin r̄` about y (the vertical's body-frame direction is `(−sin p̄, cos p̄ sin r̄,
+/// cos p̄ cos r̄)`). So when the INS heading error is merged into boresight yaw, its x and y parts
+/// are carried by boresight roll and pitch, whose estimates then are `roll − sin p̄ · δD` and
+/// `pitch + cos p̄ sin r̄ · δD`: this records them as members (the columns do not change). With a
+/// 2° pitch trim and δD = 0.005° the roll part is 0.00017°, 70 times the noise-free σ of the
+/// default scenario's roll. Returns what was recorded, in words.
+fn attach_heading_tilt(unknowns: &mut [Unknown], survey: &Survey) -> Option<String> {
+    let yaw = unknowns
+        .iter()
+        .position(|u| u.contains(Param::BoresightYaw) && u.contains(Param::InsAttitudeD))?;
+    let k_d = unknowns[yaw]
+        .members
+        .iter()
+        .find(|(p, _)| *p == Param::InsAttitudeD)
+        .map(|(_, c)| *c)?;
+    // Mean attitude at the pulses (every k-th; the turns between strips are not pulses).
+    let n = survey.measurements.len();
+    let step = (n / 20_000).max(1);
+    let (mut sp, mut sr, mut count) = (0.0, 0.0, 0usize);
+    let mut hint = 0;
+    for m in survey.measurements.iter().step_by(step) {
+        if let Ok(pose) = survey.trajectory.interpolate_hinted(m.time, &mut hint) {
+            let r = pose.attitude.m;
+            // R_NG = Rz(ψ) Ry(p) Rx(r): r31 = −sin p, r32 = cos p sin r, r33 = cos p cos r.
+            sp += (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+            sr += r[(2, 1)].atan2(r[(2, 2)]);
+            count += 1;
+        }
+    }
+    if count == 0 {
+        return None;
+    }
+    let (p, r) = (sp / count as f64, sr / count as f64);
+    let why = format!(
+        "the INS heading error merged into boresight yaw acts about the vertical, which the body sees \
+         tilted by the mean pitch {:.2}° and roll {:.2}°: its part about the body x (y) axis is carried \
+         by boresight roll (pitch)",
+        p.to_degrees(),
+        r.to_degrees()
+    );
+    let heading = Unknown::single(Param::InsAttitudeD);
+    let mut said = Vec::new();
+    for (axis, coef) in [
+        (Param::BoresightRoll, -p.sin() * k_d),
+        (Param::BoresightPitch, p.cos() * r.sin() * k_d),
+    ] {
+        // Below 1e-3 (0.06° of tilt) the part is under 0.1 % of δD: not worth a member.
+        if coef.abs() < 1e-3 {
+            continue;
+        }
+        if let Some(u) = unknowns
+            .iter_mut()
+            .find(|u| u.contains(axis) && !u.contains(Param::InsAttitudeD))
+        {
+            u.absorb(&heading, coef, &why);
+            said.push(format!("{} (coefficient {coef:+.4})", u.name));
+        }
+    }
+    (!said.is_empty()).then(|| format!("{}: {why}", said.join(", ")))
+}
+
 /// Checks that the design determines every unknown; merges the level-flight pairs it cannot
 /// separate. Returns the merges made (in words) or the reason it cannot be solved.
 fn check_design(
@@ -1938,6 +2002,9 @@ fn calibrate_with(
             None => break,
         }
     }
+    if let Some(m) = attach_heading_tilt(&mut unknowns, survey) {
+        design_merges.push(m);
+    }
 
     let mut system = system0.clone();
     let mut log = Vec::new();
@@ -2366,6 +2433,76 @@ impl TimeVaryingResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_heading_error_merged_into_yaw_leaves_its_tilted_part_to_roll() {
+        use alscal_model::georef::Measurement;
+        use alscal_model::trajectory::{Trajectory, TrajectorySample};
+        // A body pitched 2° nose up, rolled 0.5°: the vertical's body-frame direction is
+        // (−sin p, cos p sin r, cos p cos r), so δD is carried by roll with −sin 2° and by pitch
+        // with cos 2° sin 0.5°. Checked against the rotation itself: R_NGᵀ·ẑ at that attitude.
+        let (p, r) = (2f64.to_radians(), 0.5f64.to_radians());
+        let samples = (0..3)
+            .map(|i| TrajectorySample {
+                time: i as f64,
+                lat: 0.8 + i as f64 * 1e-5,
+                lon: 0.15,
+                height: 800.0,
+                roll: r,
+                pitch: p,
+                heading: 0.3,
+            })
+            .collect();
+        let trajectory = Trajectory::new(samples).unwrap();
+        let ms: Vec<_> = (0..100)
+            .map(|i| Measurement::in_plane(0.1 + 0.018 * i as f64, 800.0, 0.1))
+            .collect();
+        let survey = Survey::new(trajectory.clone(), ms, vec![1; 100], &SystemModel::default()).unwrap();
+        let mut yaw = Unknown::single(Param::BoresightYaw);
+        yaw.absorb(&Unknown::single(Param::InsAttitudeD), 1.0, "level flight");
+        let mut unknowns = vec![
+            Unknown::single(Param::BoresightRoll),
+            Unknown::single(Param::BoresightPitch),
+            yaw,
+        ];
+        let said = attach_heading_tilt(&mut unknowns, &survey).expect("recorded");
+        assert!(said.contains("2.00°"), "{said}");
+        let axis = trajectory.interpolate(1.0).unwrap().attitude.m.transpose() * Vector3::z();
+        let coef = |u: &Unknown| u.members.iter().find(|(q, _)| *q == Param::InsAttitudeD).unwrap().1;
+        // Exact but for the mean of a constant attitude: 1e-12.
+        assert!(
+            (coef(&unknowns[0]) - axis.x).abs() < 1e-12,
+            "{} vs {}",
+            coef(&unknowns[0]),
+            axis.x
+        );
+        assert!((coef(&unknowns[1]) - axis.y).abs() < 1e-12);
+        assert!((axis.x + p.sin()).abs() < 1e-12);
+        // A level body: nothing to record.
+        let level: Vec<TrajectorySample> = trajectory
+            .samples()
+            .iter()
+            .map(|s| TrajectorySample {
+                roll: 0.0,
+                pitch: 0.0,
+                ..*s
+            })
+            .collect();
+        let ms: Vec<_> = (0..10)
+            .map(|i| Measurement::in_plane(0.1 + 0.1 * i as f64, 800.0, 0.1))
+            .collect();
+        let survey = Survey::new(
+            Trajectory::new(level).unwrap(),
+            ms,
+            vec![1; 10],
+            &SystemModel::default(),
+        )
+        .unwrap();
+        let mut yaw = Unknown::single(Param::BoresightYaw);
+        yaw.absorb(&Unknown::single(Param::InsAttitudeD), 1.0, "level flight");
+        let mut unknowns = vec![Unknown::single(Param::BoresightRoll), yaw];
+        assert!(attach_heading_tilt(&mut unknowns, &survey).is_none());
+    }
 
     #[test]
     fn a_surveyed_face_is_observed_inside_its_outline_only() {
