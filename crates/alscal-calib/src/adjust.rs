@@ -1171,24 +1171,48 @@ fn solve_constrained(lin: &Linearized, typ: &[f64], names: &[String], constraint
     }
 }
 
-/// MODEL.md section 7's "boresight yaw and the INS heading error are one rotation" is exact only
-/// for a level body. With the survey's mean pitch `p̄` and roll `r̄`, a rotation `δD` about the local
-/// vertical is, in the body frame, `δD cos p̄ cos r̄` about z, `−δD sin p̄` about x and
-/// `δD cos p̄ sin r̄` about y (the vertical's body-frame direction is `(−sin p̄, cos p̄ sin r̄,
-/// cos p̄ cos r̄)`). So when the INS heading error is merged into boresight yaw, its x and y parts
-/// are carried by boresight roll and pitch, whose estimates then are `roll − sin p̄ · δD` and
-/// `pitch + cos p̄ sin r̄ · δD`: this records them as members (the columns do not change). With a
-/// 2° pitch trim and δD = 0.005° the roll part is 0.00017°, 70 times the noise-free σ of the
-/// default scenario's roll. Returns what was recorded, in words.
-fn attach_heading_tilt(unknowns: &mut [Unknown], survey: &Survey) -> Option<String> {
-    let yaw = unknowns
+/// The level-flight pairs of MODEL.md section 7 as (body-frame member, local-level member, the
+/// body-frame x and y partners): a rotation about (an offset along) the body z axis and one about
+/// (along) the local vertical, and the body x/y parameters of the same kind.
+const LEVEL_FLIGHT_TILT: [(Param, Param, Param, Param); 2] = [
+    (
+        Param::BoresightYaw,
+        Param::InsAttitudeD,
+        Param::BoresightRoll,
+        Param::BoresightPitch,
+    ),
+    (
+        Param::LeverArmScannerZ,
+        Param::GnssBiasD,
+        Param::LeverArmScannerX,
+        Param::LeverArmScannerY,
+    ),
+];
+
+/// MODEL.md section 7's level-flight identities (boresight yaw and the INS heading error; the
+/// vertical lever arm and the vertical GNSS bias) are exact only for a level body. With the
+/// survey's mean pitch `p̄` and roll `r̄`, the local vertical seen from the body is
+/// `v = (−sin p̄, cos p̄ sin r̄, cos p̄ cos r̄)`, so a local-level term `δ` (rotation about, or offset
+/// along, the vertical) is `δ v`: its z part is the merged body-frame member, and its x and y parts
+/// are carried by the body x and y partners (boresight roll and pitch; lever arms x and y). When
+/// the merged unknown moves the body member, the partners' estimates therefore are `x + v_x δ`
+/// and `y + v_y δ`; when it moves the local-level member, a body-frame term `β` along
+/// `ẑ = v/(cos p̄ cos r̄) + (tan p̄ / cos r̄, −tan r̄, 0)` leaves `+β tan p̄ / cos r̄` and `−β tan r̄` to
+/// the partners. This records those parts
+/// as members of the partners' unknowns (the columns do not change). With a 2° pitch trim and
+/// δD = 0.005° the roll part is 0.00017°, 70 times the noise-free σ of the default scenario's roll.
+/// Returns what was recorded, in words.
+fn attach_level_flight_tilt(unknowns: &mut [Unknown], survey: &Survey) -> Option<String> {
+    let merged: Vec<_> = LEVEL_FLIGHT_TILT
         .iter()
-        .position(|u| u.contains(Param::BoresightYaw) && u.contains(Param::InsAttitudeD))?;
-    let k_d = unknowns[yaw]
-        .members
-        .iter()
-        .find(|(p, _)| *p == Param::InsAttitudeD)
-        .map(|(_, c)| *c)?;
+        .filter_map(|&(body, level, px, py)| {
+            let u = unknowns.iter().find(|u| u.contains(body) && u.contains(level))?;
+            Some((level, px, py, u.apply_to, u.members.clone()))
+        })
+        .collect();
+    if merged.is_empty() {
+        return None;
+    }
     // Mean attitude at the pulses (every k-th; the turns between strips are not pulses).
     let n = survey.measurements.len();
     let step = (n / 20_000).max(1);
@@ -1208,28 +1232,45 @@ fn attach_heading_tilt(unknowns: &mut [Unknown], survey: &Survey) -> Option<Stri
     }
     let (p, r) = (sp / count as f64, sr / count as f64);
     let why = format!(
-        "the INS heading error merged into boresight yaw acts about the vertical, which the body sees \
-         tilted by the mean pitch {:.2}° and roll {:.2}°: its part about the body x (y) axis is carried \
-         by boresight roll (pitch)",
+        "a level-flight pair acts about (along) the vertical, which the body sees tilted by the mean \
+         pitch {:.2}° and roll {:.2}°: its part about (along) the body x and y axes is carried by \
+         the x and y parameters (MODEL.md section 7 holds for a level body)",
         p.to_degrees(),
         r.to_degrees()
     );
-    let heading = Unknown::single(Param::InsAttitudeD);
     let mut said = Vec::new();
-    for (axis, coef) in [
-        (Param::BoresightRoll, -p.sin() * k_d),
-        (Param::BoresightPitch, p.cos() * r.sin() * k_d),
-    ] {
-        // Below 1e-3 (0.06° of tilt) the part is under 0.1 % of δD: not worth a member.
-        if coef.abs() < 1e-3 {
-            continue;
-        }
-        if let Some(u) = unknowns
-            .iter_mut()
-            .find(|u| u.contains(axis) && !u.contains(Param::InsAttitudeD))
-        {
-            u.absorb(&heading, coef, &why);
-            said.push(format!("{} (coefficient {coef:+.4})", u.name));
+    for (level, px, py, apply, members) in merged {
+        // The members carried by the other frame's column, and their x and y parts: geometry
+        // (`J_level = v_z J_body + v_x J_x + v_y J_y`), each member with its sign in the merged
+        // combination (the antenna lever arm enters negated).
+        let c_apply = members.iter().find(|(q, _)| *q == apply).map_or(1.0, |(_, c)| *c);
+        let (kx, ky) = if apply == level {
+            (p.tan() / r.cos(), -r.tan())
+        } else {
+            (-p.sin(), p.cos() * r.sin())
+        };
+        let carried: Vec<(Param, f64)> = members
+            .iter()
+            .filter(|(q, _)| (*q == level) != (apply == level))
+            .map(|(q, c)| (*q, c / c_apply))
+            .collect();
+        for (axis, k) in [(px, kx), (py, ky)] {
+            // Below 1e-3 (0.06° of tilt) the part is under 0.1 % of the term: not worth a member.
+            if k.abs() < 1e-3 {
+                continue;
+            }
+            let Some(u) = unknowns
+                .iter_mut()
+                .find(|u| u.contains(axis) && !carried.iter().any(|(q, _)| u.contains(*q)))
+            else {
+                continue;
+            };
+            let c_partner = u.apply_coefficient();
+            for (q, sign) in &carried {
+                let c = k * sign * c_partner;
+                u.absorb(&Unknown::single(*q), c, &why);
+            }
+            said.push(format!("{} (coefficient {:+.4})", u.name, k * c_partner));
         }
     }
     (!said.is_empty()).then(|| format!("{}: {why}", said.join(", ")))
@@ -2002,7 +2043,7 @@ fn calibrate_with(
             None => break,
         }
     }
-    if let Some(m) = attach_heading_tilt(&mut unknowns, survey) {
+    if let Some(m) = attach_level_flight_tilt(&mut unknowns, survey) {
         design_merges.push(m);
     }
 
@@ -2435,7 +2476,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_heading_error_merged_into_yaw_leaves_its_tilted_part_to_roll() {
+    fn level_flight_merges_leave_their_tilted_parts_to_the_x_and_y_terms() {
         use alscal_model::georef::Measurement;
         use alscal_model::trajectory::{Trajectory, TrajectorySample};
         // A body pitched 2° nose up, rolled 0.5°: the vertical's body-frame direction is
@@ -2465,19 +2506,41 @@ mod tests {
             Unknown::single(Param::BoresightPitch),
             yaw,
         ];
-        let said = attach_heading_tilt(&mut unknowns, &survey).expect("recorded");
+        // The vertical pair merged the other way round: the column is the GNSS bias's, so the
+        // body-frame lever arm leaves its x and y parts to the horizontal lever arms.
+        let mut vertical = Unknown::single(Param::GnssBiasD);
+        vertical.absorb(&Unknown::single(Param::LeverArmScannerZ), 1.0, "level flight");
+        vertical.absorb(&Unknown::single(Param::LeverArmAntennaZ), -1.0, "identity");
+        unknowns.extend([
+            Unknown::single(Param::LeverArmScannerX),
+            Unknown::single(Param::LeverArmScannerY),
+            vertical,
+        ]);
+        let said = attach_level_flight_tilt(&mut unknowns, &survey).expect("recorded");
         assert!(said.contains("2.00°"), "{said}");
         let axis = trajectory.interpolate(1.0).unwrap().attitude.m.transpose() * Vector3::z();
-        let coef = |u: &Unknown| u.members.iter().find(|(q, _)| *q == Param::InsAttitudeD).unwrap().1;
+        let coef = |u: &Unknown, q: Param| u.members.iter().find(|(m, _)| *m == q).unwrap().1;
         // Exact but for the mean of a constant attitude: 1e-12.
-        assert!(
-            (coef(&unknowns[0]) - axis.x).abs() < 1e-12,
-            "{} vs {}",
-            coef(&unknowns[0]),
-            axis.x
+        let (cr, cp) = (
+            coef(&unknowns[0], Param::InsAttitudeD),
+            coef(&unknowns[1], Param::InsAttitudeD),
         );
-        assert!((coef(&unknowns[1]) - axis.y).abs() < 1e-12);
+        assert!((cr - axis.x).abs() < 1e-12, "{cr} vs {}", axis.x);
+        assert!((cp - axis.y).abs() < 1e-12);
         assert!((axis.x + p.sin()).abs() < 1e-12);
+        // Body z = a·(vertical) + b·x + c·y, solved from the attitude itself.
+        let m = Matrix3::from_columns(&[axis, Vector3::x(), Vector3::y()]);
+        let abc = m.lu().solve(&Vector3::z()).unwrap();
+        let (cx, cy) = (
+            coef(&unknowns[3], Param::LeverArmScannerZ),
+            coef(&unknowns[4], Param::LeverArmScannerZ),
+        );
+        assert!(
+            (cx - abc.y).abs() < 1e-12 && (cy - abc.z).abs() < 1e-12,
+            "{cx} {cy} vs {abc:?}"
+        );
+        // The antenna lever arm enters negated, in the merged combination and in its parts.
+        assert!((coef(&unknowns[3], Param::LeverArmAntennaZ) + abc.y).abs() < 1e-12);
         // A level body: nothing to record.
         let level: Vec<TrajectorySample> = trajectory
             .samples()
@@ -2501,7 +2564,7 @@ mod tests {
         let mut yaw = Unknown::single(Param::BoresightYaw);
         yaw.absorb(&Unknown::single(Param::InsAttitudeD), 1.0, "level flight");
         let mut unknowns = vec![Unknown::single(Param::BoresightRoll), yaw];
-        assert!(attach_heading_tilt(&mut unknowns, &survey).is_none());
+        assert!(attach_level_flight_tilt(&mut unknowns, &survey).is_none());
     }
 
     #[test]

@@ -767,6 +767,12 @@ impl Scenario {
         if !(sc.fov > 0.0 && sc.fov < 170.0) {
             return Err(e("scanner.fov", format!("{}°: must be in (0°, 170°)", sc.fov)));
         }
+        if !(sc.along_fov > 0.0 && sc.along_fov < 170.0) {
+            return Err(e(
+                "scanner.along_fov",
+                format!("{}°: must be in (0°, 170°)", sc.along_fov),
+            ));
+        }
         if !(sc.scan_rate > 0.0 && sc.scan_rate <= 2000.0) {
             return Err(e(
                 "scanner.scan_rate",
@@ -973,6 +979,14 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("scanner.pulse_rate"), "{e}");
+        // A Palmer ellipse of 180° along track would put the beam at the horizon (tan 90°).
+        let e = Scenario::from_toml_str(
+            "[scanner]\npattern = \"palmer\"\nalong_fov = 180.0\n",
+            Path::new("s.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("scanner.along_fov") && e.contains("180"), "{e}");
         let e = Scenario::from_toml_str("bogus = 1\n", Path::new("s.toml"))
             .unwrap_err()
             .to_string();
