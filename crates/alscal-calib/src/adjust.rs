@@ -42,6 +42,7 @@ use crate::patches::{find_patches, PatchSet, PatchSettings, StripTrees};
 use crate::survey::{corrected, Survey};
 use crate::timevarying::{GlobalSpan, StripTime, TvModel, TvRequest, TvUnknown};
 use crate::unknowns::{exact_groups, resolve_list, ParamChoice, Unknown, LEVEL_FLIGHT_PAIRS};
+use alscal_formats::navnoise::NavigationNoise;
 use alscal_model::georef::Georeferencer;
 use alscal_model::jacobian::JacobianEvaluator;
 use alscal_model::params::{Param, N_PARAMS};
@@ -135,6 +136,11 @@ pub struct Settings {
     /// size (real data with time-correlated navigation errors gives optimistic σ, so the σ test
     /// alone may never be met; a change of 1 % of the typical size matters to no one).
     pub typical_tolerance: f64,
+    /// The slow navigation errors' model (first-order Gauss–Markov per axis), if known: the
+    /// covariance of the estimates then carries their correlation between time blocks and strips
+    /// (docs/calibration.md, "Time-correlated navigation errors"). `None`: only the empirical
+    /// within-block correlation is covered.
+    pub navigation: Option<NavigationNoise>,
 }
 
 impl Default for Settings {
@@ -153,6 +159,7 @@ impl Default for Settings {
             step_tolerance: 0.02,
             outer_tolerance: 1.0,
             typical_tolerance: 1e-2,
+            navigation: None,
         }
     }
 }
@@ -273,8 +280,15 @@ pub struct Estimate {
     /// Formal standard deviation, σ0 √(S⁻¹)ᵢᵢ (independent observations).
     pub sigma_formal: f64,
     /// Cluster-robust standard deviation (observations of one strip within
-    /// `Settings::cluster_seconds` may be correlated, e.g. by navigation errors).
+    /// `Settings::cluster_seconds` may be correlated, e.g. by navigation errors) and, with a
+    /// navigation error model (`Settings::navigation`), the slow errors' correlation between
+    /// blocks and strips.
     pub sigma_cluster: f64,
+    /// With a navigation error model: the standard deviation that each slow navigation error
+    /// (`ins_attitude.n` … `gnss_bias_ned.d`) alone contributes (their squares add to the model's
+    /// share of `sigma_cluster`²), to show which one limits the estimate.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub sigma_navigation: std::collections::BTreeMap<String, f64>,
     /// Typical size.
     pub typical: f64,
     /// Why members were merged.
@@ -354,6 +368,130 @@ fn columns(unknowns: &[Unknown]) -> Vec<(usize, f64)> {
         .collect()
 }
 
+/// The slow navigation errors' components, in the order of the navigation scores: the INS
+/// attitude error about north, east, down (degrees) and the trajectory position error north,
+/// east, down (metres); each enters an observation as the constant parameter of that name does.
+const NAV_PARAMS: [Param; 6] = [
+    Param::InsAttitudeN,
+    Param::InsAttitudeE,
+    Param::InsAttitudeD,
+    Param::GnssBiasN,
+    Param::GnssBiasE,
+    Param::GnssBiasD,
+];
+const N_NAV: usize = NAV_PARAMS.len();
+
+/// Appends `w ∂v/∂e_c` for each navigation component `c` of [`NAV_PARAMS`]: the residual's
+/// sensitivity to that component's error at the pulse (its column in the Jacobian, along the
+/// plane normal).
+#[inline]
+fn push_nav_sensitivities(
+    out: &mut Vec<f64>,
+    pj: &alscal_model::jacobian::PointJacobian,
+    n_ecef: &Vector3<f64>,
+    w: f64,
+) {
+    for p in NAV_PARAMS {
+        let c = pj.columns.column(p.index());
+        out.push(w * (n_ecef.x * c[0] + n_ecef.y * c[1] + n_ecef.z * c[2]));
+    }
+}
+
+/// The meat `B` of the sandwich covariance `S⁻¹ B S⁻¹` over the columns `set` of a linearisation
+/// made with clusters (`linearize_*` with `cluster_seconds`).
+///
+/// Two parts:
+/// - **within a cluster** (one strip's time block), empirical: `C/(C − 1) Σ_b g_b g_bᵀ` with
+///   `g_b = Σ_{i∈b} w_i ã_i v_i` the block's score (ã the row with the planes eliminated);
+/// - **between clusters**, from the navigation error model when it is given: the estimates'
+///   error from a slow error `e_c(t)` is `S⁻¹ Σ_b h_{b,c} e_c(t_b)` with `h_{b,c} = Σ_{i∈b} w_i ã_i
+///   ∂v_i/∂e_c`, so its covariance adds `Σ_c Σ_{b,b'} h_{b,c} h_{b',c}ᵀ σ_c² exp(−|t_b − t_b'|/τ_c)`.
+///   The pairs `b = b'` are also in the empirical part: that slow error's share within a block is
+///   counted twice, which errs on the safe side (leaving them out of either part can make the
+///   sum smaller than the truth: the empirical scores are taken at the solution, which has
+///   absorbed part of the error, so they do not hold its full within-block share).
+///
+/// A component that an estimated unknown carries (it is one of its members, or a time-varying
+/// term) is estimated *with* the flight's realised mean of the slow error, so for it the error
+/// is taken about that mean: `h_{b,c}` minus its mean over the blocks (per strip for a
+/// time-varying term, whose per-strip offsets carry each strip's mean). The truth to compare such
+/// an estimate with is then the constant error plus the realised mean over the scanning time
+/// (the simulator's `navigation_error_mean`).
+fn sandwich_meat(
+    lin: &Linearized,
+    set: &[usize],
+    unknowns: &[Unknown],
+    tv: Option<&TvModel>,
+    settings: &Settings,
+) -> DMatrix<f64> {
+    let m = set.len();
+    let k = lin.k;
+    let nc = lin.clusters.len();
+    let mut meat = DMatrix::<f64>::zeros(m, m);
+    if nc < 2 {
+        return meat;
+    }
+    for g in &lin.clusters {
+        for i in 0..m {
+            let gi = g[set[i]];
+            if gi == 0.0 {
+                continue;
+            }
+            for j in 0..m {
+                meat[(i, j)] += gi * g[set[j]];
+            }
+        }
+    }
+    meat *= nc as f64 / (nc as f64 - 1.0);
+    let Some(nav) = settings.navigation.as_ref() else {
+        return meat;
+    };
+    let tc = settings.cluster_seconds;
+    let mask = (1i64 << 44) - 1;
+    let times: Vec<f64> = lin
+        .cluster_keys
+        .iter()
+        .map(|key| ((key & mask) as f64 + 0.5) * tc)
+        .collect();
+    let strips: Vec<i64> = lin.cluster_keys.iter().map(|key| key >> 44).collect();
+    let ks = unknowns.len();
+    for (c, p) in NAV_PARAMS.iter().enumerate() {
+        let (model, axis) = if c < 3 { (nav.ins, c) } else { (nav.gnss, c - 3) };
+        let Some(model) = model else { continue };
+        if model.sigma[axis] == 0.0 {
+            continue;
+        }
+        let in_tv = tv.is_some_and(|tv| {
+            tv.request.terms.iter().zip(&tv.request.axes).any(|((kind, _), axes)| {
+                let base = kind.param().index();
+                (base..base + 3).contains(&p.index()) && axes[p.index() - base]
+            })
+        });
+        let carried = set
+            .iter()
+            .any(|&j| j < ks && unknowns[j].members.iter().any(|(q, _)| q == p));
+        let cov = DMatrix::<f64>::from_fn(nc, nc, |a, b| model.covariance(axis, times[a] - times[b]));
+        // h (m × C), centred as described (with h centred, Σ h_a C(a, b) h_bᵀ is the sum with the
+        // covariance of the error about its mean).
+        let mut h = DMatrix::<f64>::from_fn(m, nc, |i, b| lin.clusters[b][k * (1 + c) + set[i]]);
+        if in_tv || carried {
+            let mut members: HashMap<i64, Vec<usize>> = HashMap::new();
+            for (b, strip) in strips.iter().enumerate() {
+                members.entry(if in_tv { *strip } else { 0 }).or_default().push(b);
+            }
+            for blocks in members.values() {
+                let n = blocks.len() as f64;
+                for i in 0..m {
+                    let mean = blocks.iter().map(|&b| h[(i, b)]).sum::<f64>() / n;
+                    blocks.iter().for_each(|&b| h[(i, b)] -= mean);
+                }
+            }
+        }
+        meat += &h * cov * h.transpose();
+    }
+    meat
+}
+
 /// The reduced normal equations.
 struct Linearized {
     k: usize,
@@ -373,6 +511,8 @@ struct Linearized {
     clusters: Vec<Vec<f64>>,
     /// The strip of each cluster (time-varying case only; empty otherwise).
     cluster_strips: Vec<u16>,
+    /// The key of each cluster: strip << 44 ^ time block.
+    cluster_keys: Vec<i64>,
     /// With time-varying unknowns: the per-plane blocks over the plane's own columns (`blocks` is
     /// then empty).
     sparse: Option<SparseBlocks>,
@@ -545,6 +685,7 @@ fn linearize_clustered(
                         acc.scratch.extend_from_slice(&a[..k]);
                         acc.scratch.extend_from_slice(b.as_slice());
                         acc.scratch.push(w * v);
+                        push_nav_sensitivities(&mut acc.scratch, &pj, &n_ecef, w);
                         let block = (m.time / tc).floor() as i64;
                         let key = (i64::from(survey.strips[oi as usize]) << 44) ^ block;
                         acc.scratch.push(f64::from_bits(key as u64));
@@ -593,16 +734,21 @@ fn linearize_clustered(
                     acc.g[i] -= (0..3).map(|r| npt[r * k + i] * ib[r]).sum::<f64>();
                 }
                 if cluster_seconds.is_some() {
-                    // Reduced rows ã = a − (N_pp⁻¹ N_pθ)ᵀ b, scores w ã v, summed per cluster.
-                    let stride = k + 5;
+                    // Reduced rows ã = a − (N_pp⁻¹ N_pθ)ᵀ b, scores w ã v, summed per cluster; beside
+                    // them the navigation scores w ã ∂v/∂e_c (see `push_nav_sensitivities`).
+                    let stride = k + 5 + N_NAV;
                     let scratch = std::mem::take(&mut acc.scratch);
                     for o in scratch.chunks_exact(stride) {
-                        let key = o[k + 4].to_bits() as i64;
+                        let key = o[k + 4 + N_NAV].to_bits() as i64;
                         let wv = o[k + 3];
-                        let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; k]);
+                        let wg = &o[k + 4..k + 4 + N_NAV];
+                        let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; k * (1 + N_NAV)]);
                         for j in 0..k {
                             let red = o[j] - (0..3).map(|r| o[k + r] * m[r * k + j]).sum::<f64>();
                             entry[j] += red * wv;
+                            for (c, g) in wg.iter().enumerate() {
+                                entry[k * (1 + c) + j] += red * g;
+                            }
                         }
                     }
                     acc.scratch = scratch;
@@ -617,6 +763,7 @@ fn linearize_clustered(
         k,
         sparse: None,
         cluster_strips: Vec::new(),
+        cluster_keys: acc.clusters.keys().copied().collect(),
         clusters: acc.clusters.into_values().collect(),
         s: acc.s,
         g: acc.g,
@@ -792,6 +939,7 @@ fn linearize_tv(
                         }
                         acc.scratch.extend_from_slice(b.as_slice());
                         acc.scratch.push(w * v);
+                        push_nav_sensitivities(&mut acc.scratch, &pj, &n_ecef, w);
                         let block = (m.time / tc).floor() as i64;
                         let key = (i64::from(survey.strips[oi as usize]) << 44) ^ block;
                         acc.scratch.push(f64::from_bits(key as u64));
@@ -861,15 +1009,24 @@ fn linearize_tv(
                                 let entries = &sc[o + 1..o + 1 + 2 * n];
                                 let b = &sc[o + 1 + 2 * n..o + 4 + 2 * n];
                                 let wv = sc[o + 4 + 2 * n];
-                                let key = sc[o + 5 + 2 * n].to_bits() as i64;
-                                o += 6 + 2 * n;
-                                let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; k]);
+                                let wg = &sc[o + 5 + 2 * n..o + 5 + 2 * n + N_NAV];
+                                let key = sc[o + 5 + 2 * n + N_NAV].to_bits() as i64;
+                                o += 6 + 2 * n + N_NAV;
+                                let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; k * (1 + N_NAV)]);
                                 for l in 0..nl {
                                     let mj = &mcol[3 * l..3 * l + 3];
-                                    entry[acc.active[l] as usize] -= (b[0] * mj[0] + b[1] * mj[1] + b[2] * mj[2]) * wv;
+                                    let col = acc.active[l] as usize;
+                                    let bm = b[0] * mj[0] + b[1] * mj[1] + b[2] * mj[2];
+                                    entry[col] -= bm * wv;
+                                    for (c, g) in wg.iter().enumerate() {
+                                        entry[k * (1 + c) + col] -= bm * g;
+                                    }
                                 }
                                 for e in entries.chunks_exact(2) {
                                     entry[e[0] as usize] += e[1] * wv;
+                                    for (c, g) in wg.iter().enumerate() {
+                                        entry[k * (1 + c) + e[0] as usize] += e[1] * g;
+                                    }
                                 }
                             }
                         }
@@ -921,6 +1078,7 @@ fn linearize_tv(
         wvv,
         used,
         cluster_strips: clusters.keys().map(|key| (key >> 44) as u16).collect(),
+        cluster_keys: clusters.keys().copied().collect(),
         clusters: clusters.into_values().collect(),
         sparse: Some(blocks),
     }
@@ -1633,6 +1791,8 @@ struct Covariance {
     sig_formal: Vec<f64>,
     sig_cluster: Vec<f64>,
     sig: Vec<f64>,
+    /// Per unknown: the σ each slow navigation error alone gives (with a navigation model).
+    nav_parts: Vec<std::collections::BTreeMap<String, f64>>,
     /// σ0² S⁻¹.
     formal: DMatrix<f64>,
     /// The sandwich (NaN with fewer than two clusters).
@@ -1666,19 +1826,37 @@ fn covariance(
     // correlated along the flight make the formal σ optimistic; this one does not assume
     // independent observations within a strip's time block.
     let nc = lin.clusters.len();
-    let mut meat = DMatrix::<f64>::zeros(k, k);
-    for g in &lin.clusters {
-        for i in 0..k {
-            if g[i] == 0.0 {
+    let all: Vec<usize> = (0..k).collect();
+    let meat = sandwich_meat(&lin, &all, unknowns, tv, settings);
+    // Each slow navigation error's share of each σ: the sandwich with that error's part alone.
+    let mut nav_parts: Vec<std::collections::BTreeMap<String, f64>> = vec![Default::default(); k];
+    if let (Some(nav), true) = (settings.navigation, nc > 1) {
+        let mut alone = *settings;
+        alone.navigation = None;
+        let empirical = sandwich_meat(&lin, &all, unknowns, tv, &alone);
+        for (c, p) in NAV_PARAMS.iter().enumerate() {
+            let mut one = nav;
+            for (kind, off) in [(&mut one.ins, 0usize), (&mut one.gnss, 3)] {
+                if let Some(g) = kind.as_mut() {
+                    for a in 0..3 {
+                        if a + off != c {
+                            g.sigma[a] = 0.0;
+                        }
+                    }
+                }
+            }
+            if one.is_zero() {
                 continue;
             }
-            for j in 0..k {
-                meat[(i, j)] += g[i] * g[j];
+            alone.navigation = Some(one);
+            let part = &sol.inverse * (sandwich_meat(&lin, &all, unknowns, tv, &alone) - &empirical) * &sol.inverse;
+            for (i, parts) in nav_parts.iter_mut().enumerate() {
+                parts.insert(p.name().to_string(), part[(i, i)].max(0.0).sqrt());
             }
         }
     }
     let mut sandwich = if nc > 1 {
-        &sol.inverse * meat * &sol.inverse * (nc as f64 / (nc as f64 - 1.0))
+        &sol.inverse * meat * &sol.inverse
     } else {
         DMatrix::from_element(k, k, f64::NAN)
     };
@@ -1741,6 +1919,7 @@ fn covariance(
         sig_formal,
         sig_cluster,
         sig,
+        nav_parts,
         formal,
         sandwich,
     }
@@ -1858,15 +2037,8 @@ fn honest_reselection(
             ci += v * v.transpose() / ev;
         }
         let inv = DMatrix::from_fn(m, m, |i, j| ci[(i, j)] / (d[i] * d[j]).sqrt());
-        let mut meat = DMatrix::<f64>::zeros(m, m);
-        for g in &lin.clusters {
-            for i in 0..m {
-                for j in 0..m {
-                    meat[(i, j)] += g[set[i]] * g[set[j]];
-                }
-            }
-        }
-        let sandwich = &inv * meat * &inv * (nc as f64 / (nc as f64 - 1.0));
+        let meat = sandwich_meat(&lin, set, unknowns, None, settings);
+        let sandwich = &inv * meat * &inv;
         let sig = (0..m)
             .map(|i| (inv[(i, i)].max(0.0).sqrt() * cal.sigma0).max(sandwich[(i, i)].max(0.0).sqrt()))
             .collect();
@@ -2227,6 +2399,7 @@ fn calibrate_with(
         sig_formal,
         sig_cluster,
         sig,
+        nav_parts,
         formal,
         sandwich,
     } = covariance(
@@ -2284,6 +2457,7 @@ fn calibrate_with(
             sigma: *s,
             sigma_formal: sig_formal[i],
             sigma_cluster: sig_cluster[i],
+            sigma_navigation: nav_parts[i].clone(),
             typical: u.typical(),
             merged_because: u.merged_because.clone(),
         })

@@ -20,6 +20,7 @@ pub mod gpstime;
 pub mod las;
 pub mod las_read;
 pub mod measurements;
+pub mod navnoise;
 pub mod sbet;
 pub mod smrmsg;
 pub mod system;

@@ -12,6 +12,7 @@
 //! | `summary.json` | pulses, hits, misses, strips, density, duration |
 //! | `terrain.tif` | the DEM as intersected (float64 GeoTIFF, nodata −999999) |
 //! | `buildings.json` | the buildings and their faces as ECEF planes and polygons |
+//! | `navigation_noise.toml` | the time-correlated navigation errors' model (σ and correlation time per axis), when the scenario has them: `alscal calibrate --navigation-noise` |
 //! | `control.csv` | surveyed control (ground points, roof-face corners) with survey noise, `id,x,y,z,sigma` in UTM |
 //!
 //! LAS files are in WGS 84 / UTM (the zone of the scene origin), 0.1 mm resolution, with the ASPRS
@@ -296,6 +297,11 @@ pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u6
     alscal_formats::atomic::write_atomic(dir.join("scenario.toml"), sim.scenario.to_toml_string().as_bytes())
         .map_err(out_err)?;
     alscal_formats::system::write_system(dir.join("truth.toml"), &sim.truth_system).map_err(out_err)?;
+    // The slow navigation errors' model, for the calibration's covariance.
+    let nav = sim.scenario.noise.navigation_noise();
+    if !nav.is_zero() {
+        alscal_formats::navnoise::write_navigation_noise(dir.join("navigation_noise.toml"), &nav).map_err(out_err)?;
+    }
     // The scene: the DEM exactly as intersected (float64 GeoTIFF) and the buildings' planes.
     let tmp = dir.join(".terrain.tif.tmp");
     alscal_dem::geotiff::write_geotiff(&tmp, sim.scene.terrain.dem())?;

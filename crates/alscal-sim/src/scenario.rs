@@ -664,6 +664,21 @@ impl NoiseConfig {
             scan_angle: 0.001,
         }
     }
+    /// The time-correlated part as a navigation error model file
+    /// ([`alscal_formats::navnoise`]); a kind with zero σ is left out.
+    pub fn navigation_noise(&self) -> alscal_formats::navnoise::NavigationNoise {
+        use alscal_formats::navnoise::{GaussMarkov, NavigationNoise};
+        let gm = |sigma: [f64; 3], tau: f64| {
+            sigma.iter().any(|s| *s > 0.0).then_some(GaussMarkov {
+                sigma,
+                correlation_time: tau,
+            })
+        };
+        NavigationNoise {
+            gnss: gm(self.gnss_position_correlated, self.gnss_correlation_time),
+            ins: gm(self.ins_attitude_correlated, self.ins_correlation_time),
+        }
+    }
     /// True if every σ is zero.
     pub fn is_zero(&self) -> bool {
         self.gnss_position

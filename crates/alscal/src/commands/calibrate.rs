@@ -94,6 +94,14 @@ pub struct CalibrateArgs {
     /// intervals no longer than this).
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0, requires = "time_varying")]
     pub knot_interval: f64,
+    /// Model of the trajectory's slow (time-correlated) errors, TOML: [gnss] sigma = [n, e, d]
+    /// (metres) and [ins] sigma = [n, e, d] (degrees, as [errors] ins_attitude), each with
+    /// correlation_time (seconds) of a first-order Gauss–Markov process. The standard deviations
+    /// of the estimates then include these errors' correlation between time blocks and strips
+    /// (without it only the correlation within 2 s blocks is covered). `alscal simulate` writes
+    /// one (navigation_noise.toml); for real data take σ from the GNSS/INS processing report.
+    #[arg(long, value_name = "FILE")]
+    pub navigation_noise: Option<PathBuf>,
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
@@ -262,6 +270,10 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             RobustArg::None => Robust::None,
         },
         max_observations: a.max_observations,
+        navigation: match &a.navigation_noise {
+            Some(p) => Some(alscal_formats::navnoise::read_navigation_noise(p)?),
+            None => None,
+        },
         ..Settings::default()
     };
     settings.patches.radius = a.patch_radius;

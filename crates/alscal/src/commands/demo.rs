@@ -37,6 +37,12 @@ pub struct DemoArgs {
     /// Directory for the simulated survey and every result (created if missing).
     #[arg(long, value_name = "DIR", default_value = "alscal-demo")]
     pub output: PathBuf,
+    /// Run the chain on this scenario (TOML, docs/simulator.md) instead of the built-in default.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Random seed, overriding the scenario's (another realisation of the same survey's noise).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
@@ -55,15 +61,26 @@ pub fn run(a: DemoArgs) -> Result<()> {
     std::fs::create_dir_all(&sim_dir).with_context(|| format!("creating {}", sim_dir.display()))?;
 
     // 1. Simulate.
-    let scenario = Scenario::default();
-    let sim = Simulation::prepare(&scenario).context("preparing the default scenario")?;
+    let mut scenario = match &a.scenario {
+        Some(p) => Scenario::read(p)?,
+        None => Scenario::default(),
+    };
+    if let Some(seed) = a.seed {
+        scenario.seed = seed;
+    }
+    let which = a
+        .scenario
+        .as_ref()
+        .map_or("the default scenario".to_string(), |p| p.display().to_string());
+    let sim = Simulation::prepare(&scenario).with_context(|| format!("preparing {which}"))?;
     let pb = crate::progress::bar(Some(sim.pulse_slots()), "simulate", a.quiet);
     let summary = simulate_to_dir(&sim, &sim_dir, &mut |done| pb.set_position(done))?;
     pb.finish_and_clear();
     let nominal_path = sim_dir.join("nominal.toml");
     write_system(&nominal_path, &sim.nominal_system)?;
     println!(
-        "1. simulated the default scenario: {} strips, {} returns ({} on roofs), {:.1} s  -> {}",
+        "1. simulated {which} (seed {}): {} strips, {} returns ({} on roofs), {:.1} s  -> {}",
+        scenario.seed,
         summary.strip_count,
         summary.hits,
         summary.roof_hits,
@@ -107,14 +124,18 @@ pub fn run(a: DemoArgs) -> Result<()> {
     } else {
         Vec::new()
     };
-    let (cal, before, after) = calibrate_and_write(
-        &survey,
-        &sim.nominal_system,
-        "auto",
-        &control,
-        &Settings::default(),
-        &cal_dir,
-    )?;
+    // The slow navigation errors' model that the simulator wrote, for honest standard deviations.
+    let nav_path = sim_dir.join("navigation_noise.toml");
+    let settings = Settings {
+        navigation: if nav_path.is_file() {
+            Some(alscal_formats::navnoise::read_navigation_noise(&nav_path)?)
+        } else {
+            None
+        },
+        ..Settings::default()
+    };
+    let (cal, before, after) =
+        calibrate_and_write(&survey, &sim.nominal_system, "auto", &control, &settings, &cal_dir)?;
     let ideal = discrepancies(&survey, &sim.truth_system, &cal.patch_set, &control);
     println!(
         "3. calibrated from the strip overlaps and {} control targets ({} observations on {} patches, {} outliers, σ0 {:.2}), {:.1} s  -> {}",
@@ -133,8 +154,8 @@ pub fn run(a: DemoArgs) -> Result<()> {
          their time-varying part, summary.json navigation_error_mean), with issue 6's tolerances:"
     );
     println!(
-        "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  within 3σ and tolerance",
-        "parameter", "estimate", "truth", "σ", "dev/σ", "tolerance"
+        "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  {:5}  largest slow-navigation share of σ",
+        "parameter", "estimate", "truth", "σ", "dev/σ", "tolerance", "3σ+tol"
     );
     let truth_of = |name: &str| -> f64 {
         let Some(p) = Param::from_name(name) else { return 0.0 };
@@ -151,6 +172,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         sim.truth_system.errors[p] + varying
     };
     let mut failed = Vec::new();
+    let mut rows = Vec::new();
     for e in &cal.estimates {
         let truth: f64 = e.members.iter().map(|(n, c)| c * truth_of(n)).sum();
         let dev = e.estimate - truth;
@@ -159,15 +181,26 @@ pub fn run(a: DemoArgs) -> Result<()> {
         if !ok {
             failed.push(e.name.clone());
         }
+        rows.push(serde_json::json!({
+            "name": e.name, "unit": e.unit, "estimate": e.estimate, "truth": truth, "sigma": e.sigma,
+            "deviation_sigmas": dev / e.sigma, "tolerance": tol, "pass": ok,
+            "sigma_navigation": e.sigma_navigation,
+        }));
+        let share = e
+            .sigma_navigation
+            .iter()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map_or(String::new(), |(n, v)| format!("{n} {v:.6}"));
         println!(
-            "   {:50} {:>+12.6} {:>+12.6} {:>10.6} {:>+7.2} {:>9}  {}",
+            "   {:50} {:>+12.6} {:>+12.6} {:>10.6} {:>+7.2} {:>9}  {:5}  {}",
             e.name,
             e.estimate,
             truth,
             e.sigma,
             dev / e.sigma,
             tol.map_or("-".to_string(), |t| format!("{t} {}", e.unit)),
-            if ok { "pass" } else { "FAIL" }
+            if ok { "pass" } else { "FAIL" },
+            share
         );
     }
     for p in [
@@ -228,6 +261,17 @@ pub fn run(a: DemoArgs) -> Result<()> {
         "   strip-pair planimetric shifts RMS: {:.4} m before, {:.4} m after, {:.4} m with the true system",
         before.planimetric_rms, after.planimetric_rms, ideal.planimetric_rms
     );
+    let json = serde_json::json!({
+        "scenario": which, "seed": scenario.seed, "estimates": rows,
+        "height_rms": {"before": before.height.rms, "after": after.height.rms, "true_system": ideal.height.rms},
+        "control_rms": {"before": before.control_summary.rms, "after": after.control_summary.rms,
+                        "true_system": ideal.control_summary.rms},
+        "failed": failed,
+    });
+    alscal_formats::atomic::write_atomic(
+        a.output.join("demo.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
     if failed.is_empty() {
         println!("   issue 6: every quantity within 3σ of the truth and within its tolerance");
     } else {
