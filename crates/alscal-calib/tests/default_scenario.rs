@@ -90,7 +90,13 @@ fn calibrate_default_scenario() -> Outcome {
     let crs = format!("utm:{}{}", zone.zone, if zone.north { "n" } else { "s" });
     let control = read_control(&path, &crs, &survey.frame).unwrap();
     assert!(control.len() >= 40, "{}", control.len());
-    let cal = calibrate(&survey, &nominal, &ParamChoice::Auto, &control, &Settings::default()).unwrap();
+    // The slow navigation errors' model, as the simulator writes it (navigation_noise.toml) and the
+    // demo passes it: the σ then cover the errors' correlation between strips.
+    let settings = Settings {
+        navigation: Some(sim.scenario.noise.navigation_noise()),
+        ..Settings::default()
+    };
+    let cal = calibrate(&survey, &nominal, &ParamChoice::Auto, &control, &settings).unwrap();
     let mut rows = Vec::new();
     for est in &cal.estimates {
         let t: f64 = est
@@ -141,45 +147,29 @@ fn row(o: &Outcome, p: Param) -> &(String, f64, f64, f64, Option<f64>) {
     &o.rows[i]
 }
 
-/// What the default scenario shows today. Every issue-6 quantity is estimated; asserted:
-/// - within its tolerance: the rotations about the scan axis, the scanner's y axis and the
-///   vertical (0.002°), both horizontal lever arms (1 cm);
-/// - within 3σ: boresight pitch + tilt, yaw, both horizontal lever arms, the range bias, the
-///   vertical offset, the GNSS biases, the time offset;
+/// What the default scenario shows today (σ with the navigation error model, whose honesty
+/// `navigation_covariance.rs` checks by Monte Carlo). Asserted:
+/// - every estimate within 3σ of its truth;
+/// - within its tolerance where the design determines it to better than the tolerance (3σ below
+///   it): the rotations about the scan axis and about the scanner's y axis (0.002°);
 /// - the strip-to-strip height RMS at the noise level (within 5 % of the true system's).
 ///
 /// NOT met (reported, not loosened; `issue_6_in_full` asserts them and is ignored until they
-/// are): the range bias within 1 cm (error 1.3 cm, σ 0.65 cm); 3σ for the rotation about the scan
-/// axis (error 0.00018°, 5.7σ), `ins_attitude.n`/`.e` (≈ 5σ), `range_scale_ppm` (6σ) and
-/// `scan_angle_scale_ppm` (3.2σ): the slow navigation errors vary over the flight and their effect
-/// is correlated across the 2 s blocks of the cluster-robust σ, which therefore understates it.
+/// are): the range bias within 1 cm (σ 2.7 cm: the slow vertical GNSS and INS errors vary between
+/// the strips and their differences look like a range bias), and a 3σ below the tolerance for
+/// boresight yaw (σ 0.0012°) and the horizontal lever arms (σ 0.4 and 1.5 cm), which therefore
+/// meet their tolerances on some seeds only (docs/calibration.md, the default scenario).
 #[test]
 fn default_scenario_is_calibrated_from_the_strips_and_control() {
     let o = calibrate_default_scenario();
-    for p in [
-        Param::BoresightRoll,
-        Param::BoresightPitch,
-        Param::BoresightYaw,
-        Param::LeverArmScannerX,
-        Param::LeverArmScannerY,
-    ] {
-        let (name, est, truth, _, tol) = row(&o, p);
-        let tol = tol.unwrap();
-        assert!((est - truth).abs() <= tol, "{name}: {est} vs {truth}, tolerance {tol}");
-    }
-    for p in [
-        Param::BoresightPitch,
-        Param::BoresightYaw,
-        Param::LeverArmScannerX,
-        Param::LeverArmScannerY,
-        Param::RangeBias,
-        Param::GnssBiasD,
-        Param::GnssBiasN,
-        Param::GnssBiasE,
-        Param::TimeOffset,
-    ] {
-        let (name, est, truth, sigma, _) = row(&o, p);
+    for (name, est, truth, sigma, _) in &o.rows {
         assert!((est - truth).abs() <= 3.0 * sigma, "{name}: {est} vs {truth} ± {sigma}");
+    }
+    for p in [Param::BoresightRoll, Param::BoresightPitch] {
+        let (name, est, truth, sigma, tol) = row(&o, p);
+        let tol = tol.unwrap();
+        assert!(3.0 * sigma <= tol, "{name}: σ {sigma} no longer determines it to {tol}");
+        assert!((est - truth).abs() <= tol, "{name}: {est} vs {truth}, tolerance {tol}");
     }
     // Down to the floor the noise leaves: what the true system gives on the same pulses (whose
     // slow navigation errors the calibrated system partly absorbs, so it may come out lower).
@@ -195,7 +185,7 @@ fn default_scenario_is_calibrated_from_the_strips_and_control() {
 /// Issue 6's first bullet in full: every estimate within 3σ of the truth, every tolerance met.
 /// Fails today (see the test above for what and why); run with `--ignored`.
 #[test]
-#[ignore = "issue 6 not yet met in full on the default scenario: range bias 1.3 cm, several estimates beyond 3σ"]
+#[ignore = "issue 6 not yet met in full on the default scenario: range bias 1.2 cm off (σ 2.7 cm)"]
 fn issue_6_in_full() {
     let o = calibrate_default_scenario();
     let mut failures = Vec::new();

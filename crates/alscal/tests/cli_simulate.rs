@@ -78,6 +78,8 @@ fn reduced_default_scenario_outputs_are_consistent_and_deterministic() {
     ] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
+    // Noise off: no slow navigation errors, so no model of them.
+    assert!(!dir.join("navigation_noise.toml").exists());
     let control = std::fs::read_to_string(dir.join("control.csv")).unwrap();
     assert!(
         control.starts_with("id,x,y,z,sigma\n") && control.lines().count() > 10,
@@ -288,4 +290,55 @@ fn unknown_scenario_key_is_a_one_line_error_and_writes_nothing() {
     assert!(err.contains("bad.toml") && err.contains("pulse_rat"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(!dir.exists());
+}
+
+/// With slow navigation errors the simulator writes their model (navigation_noise.toml), which
+/// `alscal calibrate --navigation-noise` reads; a bad model file is an error naming the file.
+#[test]
+fn navigation_noise_model_is_written_and_a_bad_one_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = tmp.path().join("s.toml");
+    let text = REDUCED.replace(
+        "[noise]\n",
+        "[noise]\ngnss_position_correlated = [0.02, 0.02, 0.03]\ngnss_correlation_time = 1200.0\n\
+         ins_attitude_correlated = [0.0025, 0.0025, 0.005]\nins_correlation_time = 900.0\n",
+    );
+    std::fs::write(&scenario, text).unwrap();
+    let dir = tmp.path().join("out");
+    simulate(&dir, &scenario, "3");
+    let nav = alscal_formats::navnoise::read_navigation_noise(dir.join("navigation_noise.toml")).unwrap();
+    let gnss = nav.gnss.unwrap();
+    let ins = nav.ins.unwrap();
+    assert_eq!(gnss.sigma, [0.02, 0.02, 0.03]);
+    assert_eq!(gnss.correlation_time, 1200.0);
+    assert_eq!(ins.sigma, [0.0025, 0.0025, 0.005]);
+    assert_eq!(ins.correlation_time, 900.0);
+
+    let bad = tmp.path().join("bad_nav.toml");
+    std::fs::write(&bad, "[gnss]\nsigma = [0.02, 0.02, 0.03]\ncorrelation_time = -5\n").unwrap();
+    let system = tmp.path().join("nominal.toml");
+    std::fs::write(&system, "[trajectory]\nreference = \"imu\"\n[lever_arms]\nscanner = [0.15, -0.05, 0.3]\nantenna = [-0.8, 0.0, -1.4]\n[mounting]\nroll = 0.0\npitch = 0.0\nyaw = 0.0\n").unwrap();
+    let out = alscal()
+        .arg("calibrate")
+        .arg("--trajectory")
+        .arg(dir.join("trajectory.sbet"))
+        .arg("--measurements")
+        .arg(dir.join("measurements.alsm"))
+        .arg("--system")
+        .arg(&system)
+        .arg("--navigation-noise")
+        .arg(&bad)
+        .arg("--output")
+        .arg(tmp.path().join("cal"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad_nav.toml") && err.contains("gnss.correlation_time"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!tmp.path().join("cal").join("calibration.json").exists());
 }

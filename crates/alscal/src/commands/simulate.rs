@@ -15,8 +15,9 @@ use std::time::Instant;
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     /// Scenario file (TOML, docs/simulator.md); every key has a default, unknown keys are errors.
-    /// Without it, the built-in default scenario (4 strips in both directions and a cross strip at a
-    /// second height over generated hills with 100 buildings, about 3.5 million pulses).
+    /// Without it, the built-in default scenario (three strips each way at 500 m and at 1400 m above
+    /// ground and two cross strips at 900 m, over generated hills with 100 buildings, about 4.7
+    /// million pulses, with surveyed control and PPK-like navigation noise).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// Output directory (created if missing; files in it are replaced).
