@@ -470,7 +470,6 @@ fn sandwich_meat(
         let carried = set
             .iter()
             .any(|&j| j < ks && unknowns[j].members.iter().any(|(q, _)| q == p));
-        let cov = DMatrix::<f64>::from_fn(nc, nc, |a, b| model.covariance(axis, times[a] - times[b]));
         // h (m × C), centred as described (with h centred, Σ h_a C(a, b) h_bᵀ is the sum with the
         // covariance of the error about its mean).
         let mut h = DMatrix::<f64>::from_fn(m, nc, |i, b| lin.clusters[b][k * (1 + c) + set[i]]);
@@ -487,9 +486,38 @@ fn sandwich_meat(
                 }
             }
         }
-        meat += &h * cov * h.transpose();
+        meat += exp_kernel_quadratic(&h, &times, model.sigma[axis].powi(2), model.correlation_time);
     }
     meat
+}
+
+/// `Σ_{a,b} h_a h_bᵀ σ² exp(−|t_a − t_b|/τ)` over the columns `h_a` of `h` (m × C) at times `t_a`,
+/// in O(C m²) time and O(m) extra memory instead of the C × C covariance: the exponential kernel
+/// is Markov, so in time order `s_a = Σ_{t_b < t_a} exp(−(t_a − t_b)/τ) h_b` follows from
+/// `s_a = exp(−(t_a − t_{a−1})/τ) (s_{a−1} + h_{a−1})`, and the sum is
+/// `σ² Σ_a (h_a h_aᵀ + h_a s_aᵀ + s_a h_aᵀ)` (a survey of hours has thousands of 2 s blocks).
+fn exp_kernel_quadratic(h: &DMatrix<f64>, times: &[f64], sigma2: f64, tau: f64) -> DMatrix<f64> {
+    let m = h.nrows();
+    let mut order: Vec<usize> = (0..h.ncols()).collect();
+    order.sort_by(|a, b| times[*a].total_cmp(&times[*b]));
+    let mut out = DMatrix::<f64>::zeros(m, m);
+    let mut s = nalgebra::DVector::<f64>::zeros(m);
+    let mut prev: Option<usize> = None;
+    for &a in &order {
+        if let Some(p) = prev {
+            let rho = (-(times[a] - times[p]) / tau).exp();
+            s += h.column(p);
+            s *= rho;
+        }
+        let ha = h.column(a);
+        for i in 0..m {
+            for j in 0..m {
+                out[(i, j)] += ha[i] * ha[j] + ha[i] * s[j] + s[i] * ha[j];
+            }
+        }
+        prev = Some(a);
+    }
+    out * sigma2
 }
 
 /// The reduced normal equations.
@@ -2648,6 +2676,29 @@ impl TimeVaryingResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn exponential_kernel_recursion_equals_the_dense_sum() {
+        // Random columns at unsorted times with a tie: the O(C m²) recursion against the C × C sum.
+        let (m, c) = (4, 37);
+        let mut x = 0.3f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.11).fract();
+            x - 0.5
+        };
+        let h = DMatrix::<f64>::from_fn(m, c, |_, _| next());
+        let mut times: Vec<f64> = (0..c).map(|_| 1000.0 * (next() + 0.5)).collect();
+        times[5] = times[9];
+        let (sigma2, tau) = (0.03f64.powi(2), 120.0);
+        let cov = DMatrix::<f64>::from_fn(c, c, |a, b| sigma2 * (-(times[a] - times[b]).abs() / tau).exp());
+        let dense = &h * cov * h.transpose();
+        let fast = exp_kernel_quadratic(&h, &times, sigma2, tau);
+        let scale = dense.amax();
+        assert!(
+            (dense - fast).amax() <= 1e-12 * scale,
+            "relative difference above 1e-12"
+        );
+    }
 
     #[test]
     fn level_flight_merges_leave_their_tilted_parts_to_the_x_and_y_terms() {
