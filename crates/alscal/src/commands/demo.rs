@@ -172,6 +172,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         sim.truth_system.errors[p] + varying
     };
     let mut failed = Vec::new();
+    let mut undetermined = Vec::new();
     let mut rows = Vec::new();
     for e in &cal.estimates {
         let truth: f64 = e.members.iter().map(|(n, c)| c * truth_of(n)).sum();
@@ -181,10 +182,22 @@ pub fn run(a: DemoArgs) -> Result<()> {
         if !ok {
             failed.push(e.name.clone());
         }
+        // Met by the design, or by the luck of this realisation?
+        let determined = tol.is_none_or(|t| 3.0 * e.sigma <= t);
+        if !determined {
+            undetermined.push(format!(
+                "{} (3σ = {:.4} {} against {} {})",
+                e.name,
+                3.0 * e.sigma,
+                e.unit,
+                tol.unwrap_or(0.0),
+                e.unit
+            ));
+        }
         rows.push(serde_json::json!({
             "name": e.name, "unit": e.unit, "estimate": e.estimate, "truth": truth, "sigma": e.sigma,
             "deviation_sigmas": dev / e.sigma, "tolerance": tol, "pass": ok,
-            "sigma_navigation": e.sigma_navigation,
+            "sigma_navigation": e.sigma_navigation, "determined_to_tolerance": determined,
         }));
         let share = e
             .sigma_navigation
@@ -228,6 +241,12 @@ pub fn run(a: DemoArgs) -> Result<()> {
             println!("   not estimated: {}: {}", x.name, x.reason);
         }
     }
+    if !undetermined.is_empty() {
+        println!(
+            "   the design does not determine to its tolerance (3σ above it; met or not by this realisation's luck): {}",
+            undetermined.join(", ")
+        );
+    }
     for w in &cal.warnings {
         println!("   warning: {w}");
     }
@@ -266,7 +285,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         "height_rms": {"before": before.height.rms, "after": after.height.rms, "true_system": ideal.height.rms},
         "control_rms": {"before": before.control_summary.rms, "after": after.control_summary.rms,
                         "true_system": ideal.control_summary.rms},
-        "failed": failed,
+        "failed": failed, "not_determined_to_tolerance": undetermined,
     });
     alscal_formats::atomic::write_atomic(
         a.output.join("demo.json"),
