@@ -116,6 +116,7 @@ fn main() {
     let doc = alscal_calib::report::CalibrationDocument {
         tool: "bench",
         params: params.into(),
+        navigation_noise: None,
         calibration: &cal,
         before: &before,
         after: &after,

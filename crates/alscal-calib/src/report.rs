@@ -12,6 +12,9 @@ pub struct CalibrationDocument<'a> {
     pub tool: &'static str,
     /// The `--params` given.
     pub params: String,
+    /// The slow navigation errors' model the standard deviations account for, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub navigation_noise: Option<alscal_formats::navnoise::NavigationNoise>,
     /// The adjustment's results (estimates, σ, correlation, σ0, iterations, counts, outliers).
     #[serde(flatten)]
     pub calibration: &'a Calibration,

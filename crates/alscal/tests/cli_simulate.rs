@@ -341,4 +341,33 @@ fn navigation_noise_model_is_written_and_a_bad_one_is_refused() {
     );
     assert!(!err.contains("panicked"), "{err}");
     assert!(!tmp.path().join("cal").join("calibration.json").exists());
+
+    // Without the option the model beside the trajectory is used, said and recorded; `none` opts out.
+    for (arg, used) in [(None, true), (Some("none"), false)] {
+        let cal = tmp.path().join(format!("cal-{used}"));
+        let mut cmd = alscal();
+        cmd.arg("calibrate")
+            .arg("--trajectory")
+            .arg(dir.join("trajectory.sbet"))
+            .arg("--measurements")
+            .arg(dir.join("measurements.alsm"))
+            .arg("--system")
+            .arg(&system)
+            .args(["--params", "boresight,scan_angle_offset"])
+            .arg("--output")
+            .arg(&cal);
+        if let Some(v) = arg {
+            cmd.args(["--navigation-noise", v]);
+        }
+        let out = cmd.output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.contains("using the navigation error model"), used, "{err}");
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(cal.join("calibration.json")).unwrap()).unwrap();
+        assert_eq!(doc.get("navigation_noise").is_some(), used);
+        if used {
+            assert_eq!(doc["navigation_noise"]["ins"]["correlation_time"], 900.0);
+        }
+    }
 }

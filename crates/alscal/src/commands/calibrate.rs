@@ -100,11 +100,30 @@ pub struct CalibrateArgs {
     /// of the estimates then include these errors' correlation between time blocks and strips
     /// (without it only the correlation within 2 s blocks is covered). `alscal simulate` writes
     /// one (navigation_noise.toml); for real data take σ from the GNSS/INS processing report.
-    #[arg(long, value_name = "FILE")]
+    /// Default: navigation_noise.toml beside the trajectory file if there is one (said on stderr
+    /// and recorded in calibration.json); `none` to use no model.
+    #[arg(long, value_name = "FILE|none")]
     pub navigation_noise: Option<PathBuf>,
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// The navigation error model file: `--navigation-noise` (unless `none`), else
+/// navigation_noise.toml beside the trajectory if it exists.
+fn navigation_noise_file(a: &CalibrateArgs) -> Option<PathBuf> {
+    match &a.navigation_noise {
+        Some(p) if p.as_os_str() == "none" => None,
+        Some(p) => Some(p.clone()),
+        None => {
+            let beside = a
+                .trajectory
+                .parent()
+                .unwrap_or_else(|| Path::new("."))
+                .join("navigation_noise.toml");
+            beside.is_file().then_some(beside)
+        }
+    }
 }
 
 /// Robust weight function.
@@ -184,6 +203,7 @@ pub fn calibrate_and_write_tv(
     let doc = CalibrationDocument {
         tool: concat!("alscal calibrate ", env!("CARGO_PKG_VERSION")),
         params: choice_text.to_string(),
+        navigation_noise: settings.navigation,
         calibration: &cal,
         before: &before,
         after: &after,
@@ -270,8 +290,16 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             RobustArg::None => Robust::None,
         },
         max_observations: a.max_observations,
-        navigation: match &a.navigation_noise {
-            Some(p) => Some(alscal_formats::navnoise::read_navigation_noise(p)?),
+        navigation: match navigation_noise_file(&a) {
+            Some(p) => {
+                if !a.quiet && a.navigation_noise.is_none() {
+                    eprintln!(
+                        "calibrate: using the navigation error model {} (beside the trajectory; --navigation-noise none to use none)",
+                        p.display()
+                    );
+                }
+                Some(alscal_formats::navnoise::read_navigation_noise(&p)?)
+            }
             None => None,
         },
         ..Settings::default()
