@@ -1603,7 +1603,14 @@ fn check_design(
     Ok(None)
 }
 
-fn initial_planes(set: &PatchSet, controls: &[ControlTarget]) -> Vec<PlaneState> {
+/// The plane unknowns at the start of an outer iteration: each patch's fitted plane; a control
+/// target's plane through the surveyed position with the surveyed normal (held by its prior), but
+/// offset to where the strips' points on it are now (`points`, the current georeferencing): the
+/// prior then pulls the strips towards the control through the adjustment, while the points start
+/// near their plane. (Started at the surveyed offset, the points of a target the strips miss by
+/// more than the robust cut, 4.685 σ̂, got weight zero and never pulled: without noise, σ̂ is about
+/// a millimetre, and the GNSS north bias came out 17 cm off with the control faces ignored.)
+fn initial_planes(set: &PatchSet, controls: &[ControlTarget], points: &[[f64; 3]]) -> Vec<PlaneState> {
     set.patches
         .iter()
         .map(|p| {
@@ -1612,6 +1619,16 @@ fn initial_planes(set: &PatchSet, controls: &[ControlTarget]) -> Vec<PlaneState>
                 let c = &controls[ci as usize];
                 s = PlaneState::new(c.plane.map(|(n, _)| n).unwrap_or(p.normal), c.position);
                 s.prior = Some((c.sigma, c.plane.map(|(n, ext)| (n, (c.sigma / ext.max(1.0)).max(1e-6)))));
+                let obs = &set.obs[p.start as usize..p.end as usize];
+                let offsets: Vec<f64> = obs
+                    .iter()
+                    .filter_map(|&i| points.get(i as usize))
+                    .map(|q| s.n.dot(&(Vector3::from(*q) - s.c)))
+                    .filter(|v| v.is_finite())
+                    .collect();
+                if !offsets.is_empty() {
+                    s.s = offsets.iter().sum::<f64>() / offsets.len() as f64;
+                }
             }
             s
         })
@@ -2180,7 +2197,7 @@ fn calibrate_with(
     } else {
         0.05
     };
-    let mut planes = initial_planes(&set, controls);
+    let mut planes = initial_planes(&set, controls, &points);
     let mut resid = Vec::new();
     let mut scratch = Vec::new();
     let mut warnings = Vec::new();
@@ -2267,7 +2284,7 @@ fn calibrate_with(
                 Some(radius),
                 &mut points,
             );
-            planes = initial_planes(&set, controls);
+            planes = initial_planes(&set, controls, &points);
             if trace {
                 eprintln!(
                     "[calib] outer {outer}: patches {} at {:?}",
@@ -2882,7 +2899,7 @@ mod tests {
         let mut set = patches_at(&survey, &system, &[], &settings, 5.0, None, &mut points);
         set.patches.truncate(20);
         assert_eq!(set.patches.len(), 20);
-        let planes = initial_planes(&set, &[]);
+        let planes = initial_planes(&set, &[], &[]);
         let unknowns = vec![
             Unknown::single(Param::BoresightRoll),
             Unknown::single(Param::RangeBias),

@@ -77,7 +77,11 @@ fn effective_truth(sim: &Simulation, summary: &Summary, name: &str) -> f64 {
 }
 
 fn calibrate_default_scenario() -> Outcome {
-    let sim = Simulation::prepare(&Scenario::default()).unwrap();
+    calibrate_scenario(&Scenario::default())
+}
+
+fn calibrate_scenario(scenario: &Scenario) -> Outcome {
+    let sim = Simulation::prepare(scenario).unwrap();
     let mut rec = Recorded::default();
     let summary = sim.run(&mut rec, &mut |_| {}).unwrap();
     let nominal = sim.nominal_system.clone();
@@ -200,4 +204,35 @@ fn issue_6_in_full() {
         failures.push("height RMS above the noise level".into());
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The default scenario with every noise off (the control keeps its 1 cm survey noise): the
+/// control must still pull the strips. Without noise the robust scale σ̂ is about a millimetre;
+/// control planes started at their surveyed offset, which the strips missed by more than Tukey's
+/// cut, so their points got weight zero and never pulled: `gnss_bias_ned.n` came out 17 cm off
+/// (−25σ) and the control RMS 5.6 cm against 2.3 cm with the true system (`initial_planes`).
+#[test]
+fn noise_free_strips_are_pulled_to_the_control() {
+    let s = Scenario {
+        noise: alscal_sim::scenario::NoiseConfig::default(),
+        ..Scenario::default()
+    };
+    let o = calibrate_scenario(&s);
+    for p in [Param::GnssBiasN, Param::GnssBiasE] {
+        if let Some(i) = o
+            .cal
+            .estimates
+            .iter()
+            .position(|e| e.members.iter().any(|(n, _)| n == p.name()))
+        {
+            let (name, est, truth, sigma, _) = &o.rows[i];
+            assert!((est - truth).abs() <= 3.0 * sigma, "{name}: {est} vs {truth} ± {sigma}");
+        }
+    }
+    assert!(
+        o.after.control_summary.rms <= 1.1 * o.ideal.control_summary.rms,
+        "control RMS {} against {} with the true system",
+        o.after.control_summary.rms,
+        o.ideal.control_summary.rms
+    );
 }
