@@ -3,11 +3,13 @@
 //! the choice repeated with the reported σ leaves out a parameter only when it is weak and leaving
 //! it out moves no other estimate by more than its σ.
 
+mod common;
+
 use alscal_calib::adjust::{calibrate, Settings};
-use alscal_calib::{ParamChoice, Survey};
+use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{AreaConfig, NoiseConfig};
-use alscal_sim::{PulseRecord, Scenario, Simulation};
+use alscal_sim::Scenario;
 
 /// GNSS noise of 5–8 cm at 2 Hz (interpolated between epochs: correlated along the flight) makes the
 /// formal σ optimistic by about ten times (printed).
@@ -41,31 +43,14 @@ fn auto_repeated_with_the_reported_sigma_leaves_out_only_what_is_weak_and_harmle
         // White noise only: the slow (correlated) navigation errors are off.
         ..Default::default()
     };
-    let mut e = ErrorParams::zero();
-    for (p, v) in [
+    s.errors.0 = common::errors(&[
         (Param::BoresightRoll, 0.2),
         (Param::BoresightPitch, -0.15),
         (Param::BoresightYaw, 0.25),
         (Param::RangeBias, 0.05),
         (Param::ScanAngleOffset, 0.03),
-    ] {
-        e[p] = v;
-    }
-    s.errors.0 = e;
-    let sim = Simulation::prepare(&s).unwrap();
-    let mut records: Vec<PulseRecord> = Vec::new();
-    sim.run(&mut records, &mut |_| {}).unwrap();
-    let ms: Vec<Measurement> = records
-        .iter()
-        .map(|r| Measurement {
-            time: r.time,
-            range: r.range,
-            scan_angle: r.scan_angle,
-            along_angle: r.along_angle,
-        })
-        .collect();
-    let strips: Vec<u16> = records.iter().map(|r| r.strip).collect();
-    let survey = Survey::new(sim.navigation.recorded.clone(), ms, strips, &sim.nominal_system).unwrap();
+    ]);
+    let (sim, survey) = common::simulate_survey(&s);
     let cal = calibrate(
         &survey,
         &sim.nominal_system,

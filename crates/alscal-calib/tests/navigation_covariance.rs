@@ -8,12 +8,13 @@
 //! over the seeds; with the 2 s cluster-robust σ alone (no navigation model) the slow errors'
 //! correlation between strips is missed and the ratios are far larger.
 
+mod common;
+
 use alscal_calib::adjust::{calibrate, Settings};
-use alscal_calib::{ParamChoice, Survey};
+use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
 use alscal_sim::scenario::Scenario;
 use alscal_sim::scenario::{AreaConfig, BuildingsConfig, NoiseConfig, TerrainConfig, TerrainKind};
-use alscal_sim::simulate::{PulseRecord, Simulation};
 
 const SEEDS: u64 = 12;
 const PARAMS: &str = "boresight,scan_angle_offset,lever_arm_scanner.x,lever_arm_scanner.y,range_bias";
@@ -54,8 +55,7 @@ fn scenario(seed: u64) -> Scenario {
     };
     s.scanner.pulse_rate = 10_000.0;
     s.noise = NoiseConfig::default_scenario();
-    let mut e = ErrorParams::zero();
-    for (p, v) in [
+    s.errors.0 = common::errors(&[
         (Param::BoresightRoll, 0.2),
         (Param::BoresightPitch, -0.15),
         (Param::BoresightYaw, 0.25),
@@ -63,29 +63,13 @@ fn scenario(seed: u64) -> Scenario {
         (Param::LeverArmScannerY, -0.08),
         (Param::RangeBias, 0.05),
         (Param::ScanAngleOffset, 0.03),
-    ] {
-        e[p] = v;
-    }
-    s.errors.0 = e;
+    ]);
     s
 }
 
 /// `(estimate − truth)/σ` of every estimate, with and without the navigation error model.
 fn ratios(seed: u64) -> (Vec<f64>, Vec<f64>) {
-    let sim = Simulation::prepare(&scenario(seed)).unwrap();
-    let mut records: Vec<PulseRecord> = Vec::new();
-    sim.run(&mut records, &mut |_| {}).unwrap();
-    let ms: Vec<Measurement> = records
-        .iter()
-        .map(|r| Measurement {
-            time: r.time,
-            range: r.range,
-            scan_angle: r.scan_angle,
-            along_angle: r.along_angle,
-        })
-        .collect();
-    let strips: Vec<u16> = records.iter().map(|r| r.strip).collect();
-    let survey = Survey::new(sim.navigation.recorded.clone(), ms, strips, &sim.nominal_system).unwrap();
+    let (sim, survey) = common::simulate_survey(&scenario(seed));
     let with = Settings {
         navigation: Some(sim.scenario.noise.navigation_noise()),
         ..Settings::default()

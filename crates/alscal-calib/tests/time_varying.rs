@@ -3,6 +3,8 @@
 //! implementation of the survey) injects a linear INS attitude drift restarting in the turn before
 //! each strip and a GNSS bias drawn afresh for each strip (navigation.rs).
 
+mod common;
+
 use alscal_calib::adjust::{calibrate_tv, Calibration, Settings};
 use alscal_calib::stats::{discrepancies, discrepancies_tv, Discrepancies};
 use alscal_calib::timevarying::{TvModel, TvRequest};
@@ -10,7 +12,7 @@ use alscal_calib::{CalibError, ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::Scenario;
 use alscal_sim::scenario::{AreaConfig, BuildingsConfig, DriftModel, NoiseConfig, TerrainConfig, TerrainKind};
-use alscal_sim::simulate::{PulseRecord, Simulation};
+use alscal_sim::simulate::Simulation;
 
 /// Injected INS drift rate about north, east, down, deg/h.
 const DRIFT: [f64; 3] = [4.0, -3.0, 2.0];
@@ -60,8 +62,7 @@ fn scenario() -> Scenario {
         // White noise only: the slow (correlated) navigation errors are off.
         ..Default::default()
     };
-    let mut e = ErrorParams::zero();
-    for (p, v) in [
+    s.errors.0 = common::errors(&[
         (Param::BoresightRoll, 0.2),
         (Param::BoresightPitch, -0.15),
         (Param::BoresightYaw, 0.25),
@@ -69,10 +70,7 @@ fn scenario() -> Scenario {
         (Param::LeverArmScannerZ, 0.04),
         (Param::RangeBias, 0.05),
         (Param::ScanAngleOffset, 0.03),
-    ] {
-        e[p] = v;
-    }
-    s.errors.0 = e;
+    ]);
     s.time_varying.ins_drift = DriftModel::Linear;
     s.time_varying.ins_drift_rate = DRIFT;
     s.time_varying.gnss_bias_per_strip = GNSS_PER_STRIP;
@@ -91,20 +89,7 @@ fn simulate() -> &'static Data {
 }
 
 fn make() -> Data {
-    let sim = Simulation::prepare(&scenario()).unwrap();
-    let mut records: Vec<PulseRecord> = Vec::new();
-    sim.run(&mut records, &mut |_| {}).unwrap();
-    let ms: Vec<Measurement> = records
-        .iter()
-        .map(|r| Measurement {
-            time: r.time,
-            range: r.range,
-            scan_angle: r.scan_angle,
-            along_angle: r.along_angle,
-        })
-        .collect();
-    let strips: Vec<u16> = records.iter().map(|r| r.strip).collect();
-    let survey = Survey::new(sim.navigation.recorded.clone(), ms, strips, &sim.nominal_system).unwrap();
+    let (sim, survey) = common::simulate_survey(&scenario());
     Data { sim, survey }
 }
 
