@@ -423,13 +423,17 @@ fn sandwich_meat(
     unknowns: &[Unknown],
     tv: Option<&TvModel>,
     settings: &Settings,
-) -> DMatrix<f64> {
+) -> Meat {
     let m = set.len();
     let k = lin.k;
     let nc = lin.clusters.len();
     let mut meat = DMatrix::<f64>::zeros(m, m);
+    let mut navigation = Vec::new();
     if nc < 2 {
-        return meat;
+        return Meat {
+            empirical: meat,
+            navigation,
+        };
     }
     for g in &lin.clusters {
         for i in 0..m {
@@ -444,16 +448,13 @@ fn sandwich_meat(
     }
     meat *= nc as f64 / (nc as f64 - 1.0);
     let Some(nav) = settings.navigation.as_ref() else {
-        return meat;
+        return Meat {
+            empirical: meat,
+            navigation,
+        };
     };
     let tc = settings.cluster_seconds;
-    let mask = (1i64 << 44) - 1;
-    let times: Vec<f64> = lin
-        .cluster_keys
-        .iter()
-        .map(|key| ((key & mask) as f64 + 0.5) * tc)
-        .collect();
-    let strips: Vec<i64> = lin.cluster_keys.iter().map(|key| key >> 44).collect();
+    let (strips, times): (Vec<u16>, Vec<f64>) = lin.cluster_keys.iter().map(|key| cluster_of(*key, tc)).unzip();
     let ks = unknowns.len();
     for (c, p) in NAV_PARAMS.iter().enumerate() {
         let (model, axis) = if c < 3 { (nav.ins, c) } else { (nav.gnss, c - 3) };
@@ -474,7 +475,7 @@ fn sandwich_meat(
         // covariance of the error about its mean).
         let mut h = DMatrix::<f64>::from_fn(m, nc, |i, b| lin.clusters[b][k * (1 + c) + set[i]]);
         if in_tv || carried {
-            let mut members: HashMap<i64, Vec<usize>> = HashMap::new();
+            let mut members: HashMap<u16, Vec<usize>> = HashMap::new();
             for (b, strip) in strips.iter().enumerate() {
                 members.entry(if in_tv { *strip } else { 0 }).or_default().push(b);
             }
@@ -486,9 +487,30 @@ fn sandwich_meat(
                 }
             }
         }
-        meat += exp_kernel_quadratic(&h, &times, model.sigma[axis].powi(2), model.correlation_time);
+        navigation.push((
+            *p,
+            exp_kernel_quadratic(&h, &times, model.sigma[axis].powi(2), model.correlation_time),
+        ));
     }
-    meat
+    Meat {
+        empirical: meat,
+        navigation,
+    }
+}
+
+/// The meat of the sandwich by part: the empirical one within clusters, and each slow navigation
+/// error's between clusters ([`sandwich_meat`]).
+struct Meat {
+    empirical: DMatrix<f64>,
+    navigation: Vec<(Param, DMatrix<f64>)>,
+}
+
+impl Meat {
+    fn total(&self) -> DMatrix<f64> {
+        self.navigation
+            .iter()
+            .fold(self.empirical.clone(), |acc, (_, m)| acc + m)
+    }
 }
 
 /// `Σ_{a,b} h_a h_bᵀ σ² exp(−|t_a − t_b|/τ)` over the columns `h_a` of `h` (m × C) at times `t_a`,
@@ -520,6 +542,23 @@ fn exp_kernel_quadratic(h: &DMatrix<f64>, times: &[f64], sigma2: f64, tau: f64) 
     out * sigma2
 }
 
+/// Offset of the time block in a [`cluster_key`]: blocks from −2⁴³ to 2⁴³ − 1 (negative times
+/// occur: adjusted standard GPS time before 2011).
+const BLOCK_OFFSET: i64 = 1 << 43;
+
+/// The key of the cluster of an observation of `strip` at `time`: the strip in the high bits, the
+/// time block `⌊time / block_seconds⌋` (offset to be non-negative) in the low 44.
+fn cluster_key(strip: u16, time: f64, block_seconds: f64) -> i64 {
+    let block = (time / block_seconds).floor() as i64;
+    (i64::from(strip) << 44) | (block + BLOCK_OFFSET).clamp(0, (1 << 44) - 1)
+}
+
+/// The strip and the middle time of a [`cluster_key`]'s block.
+fn cluster_of(key: i64, block_seconds: f64) -> (u16, f64) {
+    let block = (key & ((1 << 44) - 1)) - BLOCK_OFFSET;
+    ((key >> 44) as u16, (block as f64 + 0.5) * block_seconds)
+}
+
 /// The reduced normal equations.
 struct Linearized {
     k: usize,
@@ -539,7 +578,7 @@ struct Linearized {
     clusters: Vec<Vec<f64>>,
     /// The strip of each cluster (time-varying case only; empty otherwise).
     cluster_strips: Vec<u16>,
-    /// The key of each cluster: strip << 44 ^ time block.
+    /// The key of each cluster ([`cluster_key`]).
     cluster_keys: Vec<i64>,
     /// With time-varying unknowns: the per-plane blocks over the plane's own columns (`blocks` is
     /// then empty).
@@ -714,8 +753,7 @@ fn linearize_clustered(
                         acc.scratch.extend_from_slice(b.as_slice());
                         acc.scratch.push(w * v);
                         push_nav_sensitivities(&mut acc.scratch, &pj, &n_ecef, w);
-                        let block = (m.time / tc).floor() as i64;
-                        let key = (i64::from(survey.strips[oi as usize]) << 44) ^ block;
+                        let key = cluster_key(survey.strips[oi as usize], m.time, tc);
                         acc.scratch.push(f64::from_bits(key as u64));
                     }
                     acc.wvv += w * v * v;
@@ -968,8 +1006,7 @@ fn linearize_tv(
                         acc.scratch.extend_from_slice(b.as_slice());
                         acc.scratch.push(w * v);
                         push_nav_sensitivities(&mut acc.scratch, &pj, &n_ecef, w);
-                        let block = (m.time / tc).floor() as i64;
-                        let key = (i64::from(survey.strips[oi as usize]) << 44) ^ block;
+                        let key = cluster_key(survey.strips[oi as usize], m.time, tc);
                         acc.scratch.push(f64::from_bits(key as u64));
                     }
                     acc.wvv += w * v * v;
@@ -1105,7 +1142,7 @@ fn linearize_tv(
         blocks: Vec::new(),
         wvv,
         used,
-        cluster_strips: clusters.keys().map(|key| (key >> 44) as u16).collect(),
+        cluster_strips: clusters.keys().map(|key| cluster_of(*key, 1.0).0).collect(),
         cluster_keys: clusters.keys().copied().collect(),
         clusters: clusters.into_values().collect(),
         sparse: Some(blocks),
@@ -1872,32 +1909,14 @@ fn covariance(
     // independent observations within a strip's time block.
     let nc = lin.clusters.len();
     let all: Vec<usize> = (0..k).collect();
-    let meat = sandwich_meat(&lin, &all, unknowns, tv, settings);
+    let parts = sandwich_meat(&lin, &all, unknowns, tv, settings);
+    let meat = parts.total();
     // Each slow navigation error's share of each σ: the sandwich with that error's part alone.
     let mut nav_parts: Vec<std::collections::BTreeMap<String, f64>> = vec![Default::default(); k];
-    if let (Some(nav), true) = (settings.navigation, nc > 1) {
-        let mut alone = *settings;
-        alone.navigation = None;
-        let empirical = sandwich_meat(&lin, &all, unknowns, tv, &alone);
-        for (c, p) in NAV_PARAMS.iter().enumerate() {
-            let mut one = nav;
-            for (kind, off) in [(&mut one.ins, 0usize), (&mut one.gnss, 3)] {
-                if let Some(g) = kind.as_mut() {
-                    for a in 0..3 {
-                        if a + off != c {
-                            g.sigma[a] = 0.0;
-                        }
-                    }
-                }
-            }
-            if one.is_zero() {
-                continue;
-            }
-            alone.navigation = Some(one);
-            let part = &sol.inverse * (sandwich_meat(&lin, &all, unknowns, tv, &alone) - &empirical) * &sol.inverse;
-            for (i, parts) in nav_parts.iter_mut().enumerate() {
-                parts.insert(p.name().to_string(), part[(i, i)].max(0.0).sqrt());
-            }
+    for (p, m) in &parts.navigation {
+        let part = &sol.inverse * m * &sol.inverse;
+        for (i, shares) in nav_parts.iter_mut().enumerate() {
+            shares.insert(p.name().to_string(), part[(i, i)].max(0.0).sqrt());
         }
     }
     let mut sandwich = if nc > 1 {
@@ -2082,7 +2101,7 @@ fn honest_reselection(
             ci += v * v.transpose() / ev;
         }
         let inv = DMatrix::from_fn(m, m, |i, j| ci[(i, j)] / (d[i] * d[j]).sqrt());
-        let meat = sandwich_meat(&lin, set, unknowns, None, settings);
+        let meat = sandwich_meat(&lin, set, unknowns, None, settings).total();
         let sandwich = &inv * meat * &inv;
         let sig = (0..m)
             .map(|i| (inv[(i, i)].max(0.0).sqrt() * cal.sigma0).max(sandwich[(i, i)].max(0.0).sqrt()))
@@ -2693,6 +2712,19 @@ impl TimeVaryingResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cluster_keys_round_trip_negative_and_positive_times() {
+        // Adjusted standard GPS time is negative before 2011; week seconds are positive.
+        for (strip, t) in [(0u16, -1.5e8), (7, -0.3), (3, 0.0), (65535, 604_799.9), (12, 3.2e8)] {
+            let key = cluster_key(strip, t, 2.0);
+            let (s, mid) = cluster_of(key, 2.0);
+            assert_eq!(s, strip);
+            assert!((mid - t).abs() <= 1.0, "{t}: block middle {mid}");
+            assert_ne!(key, cluster_key(strip, t + 2.0, 2.0));
+            assert_ne!(key, cluster_key(strip.wrapping_add(1), t, 2.0));
+        }
+    }
 
     #[test]
     fn exponential_kernel_recursion_equals_the_dense_sum() {
