@@ -14,7 +14,7 @@ use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
 use alscal_sim::scenario::Scenario;
-use alscal_sim::scenario::{AreaConfig, BuildingsConfig, NoiseConfig, TerrainConfig, TerrainKind};
+use alscal_sim::scenario::{AreaConfig, BuildingsConfig, NoiseConfig};
 
 const SEEDS: u64 = 12;
 const PARAMS: &str = "boresight,scan_angle_offset,lever_arm_scanner.x,lever_arm_scanner.y,range_bias";
@@ -24,15 +24,7 @@ fn scenario(seed: u64) -> Scenario {
         seed,
         ..Scenario::default()
     };
-    s.terrain = TerrainConfig {
-        kind: TerrainKind::Hills,
-        height: 150.0,
-        size: [3200.0, 3200.0],
-        cell: 5.0,
-        amplitude: 20.0,
-        wavelength: 700.0,
-        ..TerrainConfig::default()
-    };
+    // The default scenario's hills; a smaller block of buildings and a smaller plan.
     s.buildings = BuildingsConfig {
         count: 80,
         area: [800.0, 800.0],
@@ -43,15 +35,11 @@ fn scenario(seed: u64) -> Scenario {
     s.flight.altitudes = vec![1000.0];
     s.flight.strips = Vec::new();
     s.flight.area = AreaConfig {
-        centre: [0.0, 0.0],
         length: 800.0,
         width: 500.0,
-        direction: 0.0,
-        line_spacing: 0.0,
-        side_overlap: 0.5,
-        alternate: true,
         cross_strips: 1,
         cross_height: Some(700.0),
+        ..AreaConfig::default()
     };
     s.scanner.pulse_rate = 10_000.0;
     s.noise = NoiseConfig::default_scenario();

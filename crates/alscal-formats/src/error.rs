@@ -49,6 +49,21 @@ impl FormatError {
             message: message.into(),
         }
     }
+    /// A TOML parse error of `text` (read from `path`), with the line it points at.
+    pub(crate) fn toml(path: impl Into<PathBuf>, text: &str, e: &toml::de::Error) -> Self {
+        let line = e.span().map(|s| {
+            text.as_bytes()[..s.start.min(text.len())]
+                .iter()
+                .filter(|b| **b == b'\n')
+                .count()
+                + 1
+        });
+        let message = match line {
+            Some(l) => format!("line {l}: {}", e.message()),
+            None => e.message().to_string(),
+        };
+        FormatError::invalid(path, message)
+    }
     pub(crate) fn record(path: impl Into<PathBuf>, record: u64, message: impl Into<String>) -> Self {
         FormatError::Record {
             path: path.into(),

@@ -114,22 +114,7 @@ impl NavigationNoise {
 
 /// Parses the file's text; `path` is used in messages.
 pub fn parse_navigation_noise(path: &Path, text: &str) -> Result<NavigationNoise> {
-    let n: NavigationNoise = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| {
-            text.as_bytes()[..s.start.min(text.len())]
-                .iter()
-                .filter(|b| **b == b'\n')
-                .count()
-                + 1
-        });
-        FormatError::invalid(
-            path,
-            match line {
-                Some(l) => format!("line {l}: {}", e.message()),
-                None => e.message().to_string(),
-            },
-        )
-    })?;
+    let n: NavigationNoise = toml::from_str(text).map_err(|e| FormatError::toml(path, text, &e))?;
     n.validate(path)?;
     Ok(n)
 }

@@ -88,20 +88,7 @@ fn number(v: &toml::Value) -> Option<f64> {
 
 /// Parses a system file's text; `path` is used in messages.
 pub fn parse_system(path: &Path, text: &str) -> Result<SystemModel> {
-    let file: SystemFile = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| {
-            text.as_bytes()[..s.start.min(text.len())]
-                .iter()
-                .filter(|b| **b == b'\n')
-                .count()
-                + 1
-        });
-        let message = match line {
-            Some(l) => format!("line {l}: {}", e.message()),
-            None => e.message().to_string(),
-        };
-        FormatError::invalid(path, message)
-    })?;
+    let file: SystemFile = toml::from_str(text).map_err(|e| FormatError::toml(path, text, &e))?;
     let bad = |what: String| FormatError::invalid(path, what);
     let finite = |name: &str, v: &[f64]| -> Result<()> {
         if v.iter().all(|x| x.is_finite()) {

@@ -29,7 +29,7 @@ struct Cli {
 enum Command {
     /// Estimate the systematic errors from the strips' overlaps and control; write the calibrated system.
     Calibrate(commands::calibrate::CalibrateArgs),
-    /// Run the main job on the built-in example and print what it found.
+    /// Run the main job (simulate, sensitivity, calibrate, report against the truth) on the built-in scenario or --scenario FILE.
     Demo(commands::demo::DemoArgs),
     /// Georeference laser measurements with a trajectory and a system file (seed eq. 2).
     Georef(commands::georef::GeorefArgs),

@@ -1,4 +1,5 @@
-//! `alscal demo`: the whole chain on the built-in default scenario (issue 6, item 7).
+//! `alscal demo`: the whole chain on the built-in default scenario (issue 6, item 7), or on another
+//! scenario and seed (`--scenario`, `--seed`).
 //!
 //! 1. **simulate** the simulator's default scenario (three strips each way at 500 m and 1400 m and
 //!    two cross strips at 900 m over hills with 100 buildings, every error of MODEL.md section 4 at
@@ -8,13 +9,15 @@
 //!    (`DIR/sensitivity/`);
 //! 3. **calibrate** from the strips' overlaps and the simulated survey's control (`control.csv`:
 //!    ground points and roof planes), starting from the nominal system, with the parameters the
-//!    design analysis recommends (`DIR/calibration/`: calibration.json, system.calibrated.toml,
-//!    report.html);
+//!    design analysis recommends and the simulator's navigation error model
+//!    (`navigation_noise.toml`) for the standard deviations (`DIR/calibration/`: calibration.json,
+//!    system.calibrated.toml, report.html);
 //! 4. **report**: the estimates against the simulation's truth (combined parameters compared as
 //!    combinations, MODEL.md section 7; the navigation errors with the flight mean of their
 //!    time-varying part), each with issue 6's tolerance and whether it is met, and the
 //!    strip-to-strip discrepancies before, after and with the true system (the floor the
-//!    navigation noise leaves).
+//!    navigation noise leaves); which tolerances the design does not determine (3σ above them);
+//!    the same table in `DIR/demo.json`.
 
 use crate::commands::calibrate::{calibrate_and_write, read_measurements};
 use alscal_calib::adjust::Settings;
@@ -31,7 +34,8 @@ use clap::{Args, Parser};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Run the whole chain on the built-in default scenario: simulate, sensitivity, calibrate, report.
+/// Run the whole chain on the built-in default scenario (or --scenario FILE): simulate,
+/// sensitivity, calibrate, report against the truth (console and DIR/demo.json).
 #[derive(Args, Debug)]
 pub struct DemoArgs {
     /// Directory for the simulated survey and every result (created if missing).
