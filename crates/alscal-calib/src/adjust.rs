@@ -2534,6 +2534,15 @@ fn calibrate_with(
             ));
         }
     }
+    if time_varying.is_some() && settings.navigation.is_some() {
+        warnings.push(
+            "the standard deviations with per-strip time-varying corrections and a navigation error model \
+             are not validated: on the default scenario (10 seeds, --time-varying ins_attitude,gnss_bias.d \
+             --drift linear) the errors against the simulation's truth were up to 5 times the reported σ \
+             (range_scale_ppm; docs/calibration.md, Limits)"
+                .to_string(),
+        );
+    }
     let control_targets = set.patches.iter().filter(|p| p.control.is_some()).count();
     Ok(Calibration {
         estimates,

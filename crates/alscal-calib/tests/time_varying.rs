@@ -482,3 +482,36 @@ fn the_corrected_trajectory_reproduces_the_corrected_points() {
     assert!(moved > 1.0);
     assert!(worst < 1e-3, "{worst}");
 }
+
+#[test]
+fn per_strip_corrections_with_a_navigation_model_warn_that_their_sigma_is_not_validated() {
+    // The sandwich covariance's navigation term is checked by Monte Carlo for the constant model
+    // only; with per-strip corrections a ten-seed Monte Carlo found errors up to 5 σ
+    // (docs/calibration.md, Limits). The result must say so, and only then.
+    use alscal_formats::navnoise::{GaussMarkov, NavigationNoise};
+    let d = simulate();
+    let settings = Settings {
+        navigation: Some(NavigationNoise {
+            gnss: Some(GaussMarkov {
+                sigma: [0.02, 0.02, 0.03],
+                correlation_time: 1200.0,
+            }),
+            ins: None,
+        }),
+        ..Settings::default()
+    };
+    let req = TvRequest::parse(MODEL, "linear", 10.0).unwrap();
+    let with_model = calibrate_tv(
+        &d.survey,
+        &d.sim.nominal_system,
+        &ParamChoice::parse(PARAMS).unwrap(),
+        Some(&req),
+        &[],
+        &settings,
+    )
+    .unwrap();
+    let flagged = |c: &Calibration| c.warnings.iter().any(|w| w.contains("are not validated"));
+    assert!(flagged(&with_model), "{:?}", with_model.warnings);
+    let without = run(d, PARAMS, Some(MODEL)).unwrap();
+    assert!(!flagged(&without), "{:?}", without.warnings);
+}
