@@ -350,6 +350,38 @@ pub struct Calibration {
     /// The robust residual scale at the solution.
     #[serde(skip)]
     pub(crate) sigma_hat: f64,
+    /// σ0² S⁻¹ over the estimates (rows and columns as `estimates`).
+    #[serde(skip)]
+    pub covariance_formal: DMatrix<f64>,
+    /// The cluster-robust covariance over the estimates (NaN with fewer than two clusters).
+    #[serde(skip)]
+    pub covariance_cluster: DMatrix<f64>,
+}
+
+impl Calibration {
+    /// A linear combination `Σ c_i θ_i` of the estimates (`(index into estimates, c_i)`): its value
+    /// and standard deviation, the larger of the formal and the cluster-robust one, as for each
+    /// estimate's `sigma`.
+    pub fn combination(&self, coefficients: &[(usize, f64)]) -> (f64, f64) {
+        let value = coefficients.iter().map(|&(i, c)| c * self.estimates[i].estimate).sum();
+        let form = |m: &DMatrix<f64>| -> f64 {
+            let mut v = 0.0;
+            for &(i, a) in coefficients {
+                for &(j, b) in coefficients {
+                    v += a * b * m[(i, j)];
+                }
+            }
+            v
+        };
+        let formal = form(&self.covariance_formal).max(0.0);
+        let cluster = form(&self.covariance_cluster);
+        let var = if cluster.is_finite() {
+            formal.max(cluster)
+        } else {
+            formal
+        };
+        (value, var.sqrt())
+    }
 }
 
 /// Everything the linearisation reads.
@@ -1831,9 +1863,10 @@ fn auto_select(
         sum_sq,
         observations: lin.used,
         surfaces_seen: Vec::new(),
+        along_track: ctx.survey.has_along_track_angles(),
     };
     let report = analyse_design(system, &typical, &normals, settings.max_sigma_ratio);
-    let groups = exact_groups(system);
+    let groups = exact_groups(system, normals.along_track);
     let mut unknowns: Vec<Unknown> = report
         .recommended
         .iter()
@@ -2239,7 +2272,7 @@ fn calibrate_with(
             selection = Some(report);
             u
         }
-        (ParamChoice::List(names), None) => resolve_list(names, system0)?,
+        (ParamChoice::List(names), None) => resolve_list(names, system0, survey.has_along_track_angles())?,
         (ParamChoice::Auto, None) => {
             let ctx = Ctx {
                 survey,
@@ -2477,6 +2510,8 @@ fn calibrate_with(
     );
     let k_all = lin.k;
     let k = unknowns.len();
+    let covariance_formal = formal.view((0, 0), (k, k)).into_owned();
+    let covariance_cluster = sandwich.view((0, 0), (k, k)).into_owned();
     let n_constraints = constraints.as_ref().map_or(0, |c| c.nrows().min(k_all));
     let redundancy = lin.used.saturating_sub(k_all + 3 * planes.len() - n_constraints).max(1);
     let (_, outliers) = robust_cost(&resid, sigma_hat, settings.robust);
@@ -2567,6 +2602,8 @@ fn calibrate_with(
         unknowns,
         planes,
         sigma_hat,
+        covariance_formal,
+        covariance_cluster,
     })
 }
 

@@ -61,7 +61,33 @@ pub struct Survey {
 
 const CHUNK: usize = 1 << 15;
 
+/// Spread of the along-track angles above which the scanner is taken as conical, radians (1°).
+const ALONG_TRACK_SPREAD: f64 = 0.017_453_292_519_943_295;
+
+/// True if the measurements' along-track angles have a standard deviation above 1°
+/// ([`Survey::has_along_track_angles`]).
+fn along_angles_spread(ms: &[Measurement]) -> bool {
+    let n = ms.len();
+    if n < 2 {
+        return false;
+    }
+    let mean = ms.iter().map(|m| m.along_angle).sum::<f64>() / n as f64;
+    let var = ms.iter().map(|m| (m.along_angle - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    var.sqrt() > ALONG_TRACK_SPREAD
+}
+
 impl Survey {
+    /// True if the pulses' along-track angles β spread by more than 1° (standard deviation): a
+    /// conical (Palmer) scanner, whose β spans ± half its along-track field of view. Boresight roll
+    /// and the scan-angle offset are then not identical: they differ by `Δα·β` about the scanner's z
+    /// axis (MODEL.md section 7 needs β = 0). A planar scanner's β is zero, or, for measurements
+    /// recovered from LAS points with a nominal system that differs from the one that made them,
+    /// nearly constant: the difference is then `Δα·β̄`, a constant yaw of a few 1e-6 rad for
+    /// β̄ ≈ 0.2°, and the two stay one parameter.
+    pub fn has_along_track_angles(&self) -> bool {
+        along_angles_spread(&self.measurements)
+    }
+
     /// Checks that every measurement lies inside the trajectory (with `margin` seconds to spare for
     /// time-offset changes) and is finite, and fixes the local frame at the first point.
     pub fn new(
@@ -199,4 +225,37 @@ pub fn corrected(geo: &Georeferencer, ins: &[f64; 3], gnss: &[f64; 3]) -> Georef
     g.dr_ng = Rotation::from_matrix(geo.dr_ng.m * d);
     g.gnss_bias = Vector::from_raw(geo.gnss_bias.v + Vector3::from(*gnss));
     g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pulses(beta: impl Fn(usize) -> f64) -> Vec<Measurement> {
+        (0..1000)
+            .map(|i| Measurement {
+                time: i as f64 * 1e-3,
+                range: 500.0,
+                scan_angle: 0.0,
+                along_angle: beta(i),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn only_a_spread_of_along_track_angles_makes_a_conical_scanner() {
+        // Planar: β = 0.
+        assert!(!along_angles_spread(&pulses(|_| 0.0)));
+        // Recovered from LAS with a nominal system 0.2° off in pitch, with millidegree scatter:
+        // nearly constant β.
+        assert!(!along_angles_spread(&pulses(|i| (0.2
+            + 0.001 * ((i % 7) as f64 - 3.0))
+            .to_radians())));
+        // Palmer with a 28° along-track field of view: β = 14° cos θ around the ellipse.
+        assert!(along_angles_spread(&pulses(
+            |i| 14f64.to_radians() * (i as f64 * 0.05).cos()
+        )));
+        // Too few pulses to tell.
+        assert!(!along_angles_spread(&pulses(|_| 0.3)[..1]));
+    }
 }

@@ -146,10 +146,12 @@ impl ParamChoice {
 }
 
 /// The exact identities of MODEL.md section 7 for this system, as unknowns over every component
-/// (each component belongs to exactly one).
-pub fn exact_groups(system: &SystemModel) -> Vec<Unknown> {
+/// (each component belongs to exactly one). `along_track`: some pulse has an along-track angle
+/// (a Palmer scanner), so boresight roll and the scan-angle offset are not identical
+/// ([`alscal_sensitivity::correlation::candidates`]).
+pub fn exact_groups(system: &SystemModel, along_track: bool) -> Vec<Unknown> {
     let typical: [f64; N_PARAMS] = Param::ALL.map(|p| p.typical());
-    candidates(system, &typical)
+    candidates(system, &typical, along_track)
         .into_iter()
         .map(|c| {
             let members: Vec<(Param, f64)> = c
@@ -169,8 +171,8 @@ pub fn exact_groups(system: &SystemModel) -> Vec<Unknown> {
 
 /// The unknowns for a list of names: groups expand to their components, and components that
 /// the equations make identical are merged (the estimate is applied to the first one requested).
-pub fn resolve_list(names: &[String], system: &SystemModel) -> Result<Vec<Unknown>, CalibError> {
-    let groups = exact_groups(system);
+pub fn resolve_list(names: &[String], system: &SystemModel, along_track: bool) -> Result<Vec<Unknown>, CalibError> {
+    let groups = exact_groups(system, along_track);
     let mut out: Vec<Unknown> = Vec::new();
     for n in names {
         let comps = Param::components_of(n).ok_or_else(|| CalibError::UnknownParameter { name: n.clone() })?;
@@ -220,6 +222,7 @@ mod tests {
                 "lever_arm_antenna".into(),
             ],
             &sys,
+            false,
         )
         .unwrap();
         // roll+offset merged, pitch+tilt merged (tilt not asked: still one unknown), yaw, 3 lever arms.

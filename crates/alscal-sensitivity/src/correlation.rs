@@ -17,7 +17,11 @@
 //! These are merged into one combined parameter before anything else, never offered twice:
 //!
 //! - `boresight.roll` and `scan_angle_offset` when the mounting keeps the scanner's x axis along
-//!   the body's (`R_LN e_x = ±e_x`): the combination `boresight.roll ∓ scan_angle_offset`;
+//!   the body's (`R_LN e_x = ±e_x`) and every pulse lies in the scan plane (along-track angle
+//!   β = 0): the combination `boresight.roll ∓ scan_angle_offset`. With β ≠ 0 (a Palmer scanner)
+//!   the offset turns the beam about the scanner's x axis *before* `R_y(ε + β)`, the roll after
+//!   it: they differ by a rotation of about `Δα·β` about the scanner's z axis (docs/model.md, "The
+//!   along-track angle"), so they are not merged and the design decides;
 //! - `boresight.pitch` and `scan_plane_tilt` when `R_LN e_y = ±e_y`: `boresight.pitch ± scan_plane_tilt`;
 //! - `lever_arm_scanner` and `lever_arm_antenna`: they enter the equation only as `Δa_L − Δa_G`
 //!   (for an IMU trajectory, MODEL.md section 7; the model's equation treats an antenna trajectory
@@ -485,6 +489,8 @@ impl CalibrationDesign {
             sum_sq,
             observations,
             surfaces_seen: seen,
+            // The standard design's strips are planar scans.
+            along_track: false,
         })
     }
 }
@@ -500,6 +506,9 @@ pub struct DesignNormals {
     pub observations: usize,
     /// For each patch then control point, the number of strips that see it.
     pub surfaces_seen: Vec<usize>,
+    /// Some pulse has an along-track angle β ≠ 0 (a Palmer scanner): boresight roll and the
+    /// scan-angle offset are then not identical ([`candidates`]).
+    pub along_track: bool,
 }
 
 /// How a parameter's effect behaves, for explanations.
@@ -638,12 +647,14 @@ pub const STANDARD_SCAN_RATE: f64 = 10.0;
 const NUMERICAL_CONDITION_LIMIT: f64 = 1e10;
 const DEPENDENCY_EIGENVALUE: f64 = 1e-8;
 
-/// The candidates for a system: every component, with the exact identities of MODEL.md section 7 merged.
-pub fn candidates(system: &SystemModel, typical: &[f64; N_PARAMS]) -> Vec<Candidate> {
+/// The candidates for a system: every component, with the exact identities of MODEL.md section 7
+/// merged. `along_track`: some pulse has an along-track angle β ≠ 0, so the scan-angle offset is
+/// not a boresight roll (module documentation).
+pub fn candidates(system: &SystemModel, typical: &[f64; N_PARAMS], along_track: bool) -> Vec<Candidate> {
     let r_ln = system.mounting.matrix();
     let mut merged: [Option<(Param, f64, String)>; N_PARAMS] = Default::default();
-    // R_LN e_x = ±e_x: scan_angle_offset is −(±1) times boresight.roll.
-    if (r_ln[(0, 0)].abs() - 1.0).abs() < 1e-12 {
+    // R_LN e_x = ±e_x and β = 0: scan_angle_offset is −(±1) times boresight.roll.
+    if !along_track && (r_ln[(0, 0)].abs() - 1.0).abs() < 1e-12 {
         let s = r_ln[(0, 0)].signum();
         merged[Param::ScanAngleOffset.index()] = Some((
             Param::BoresightRoll,
@@ -708,7 +719,7 @@ pub fn analyse_design(
     normals: &DesignNormals,
     max_sigma_ratio: f64,
 ) -> CorrelationReport {
-    let mut cands = candidates(system, typical);
+    let mut cands = candidates(system, typical, normals.along_track);
     let m = cands.len();
     // Scaled normal matrix: parameters in units of their typical size.
     let mut scaled = DMatrix::zeros(m, m);
@@ -1152,13 +1163,13 @@ height = 0.0
     fn merges_follow_the_mounting() {
         let typical = alscal_model::params::ErrorParams::typical().0;
         // Aligned scanner: three merges of lever arms plus two of the scanner angles.
-        assert_eq!(candidates(&SystemModel::default(), &typical).len(), N_PARAMS - 5);
+        assert_eq!(candidates(&SystemModel::default(), &typical, false).len(), N_PARAMS - 5);
         // Scanner turned 90° about z: its x axis is the body's y axis, so neither angle merge holds.
         let turned = SystemModel {
             mounting: alscal_model::rotation::RollPitchYaw::from_degrees(0.0, 0.0, 90.0),
             ..Default::default()
         };
-        let c = candidates(&turned, &typical);
+        let c = candidates(&turned, &typical, false);
         assert_eq!(c.len(), N_PARAMS - 3);
         assert!(c.iter().any(|x| x.name == "scan_angle_offset"));
         // Mounted backwards (yaw 180°): both axes reversed, the merges hold with the other sign.
@@ -1166,7 +1177,7 @@ height = 0.0
             mounting: alscal_model::rotation::RollPitchYaw::from_degrees(0.0, 0.0, 180.0),
             ..Default::default()
         };
-        let c = candidates(&back, &typical);
+        let c = candidates(&back, &typical, false);
         assert!(
             c.iter().any(|x| x.name == "boresight.roll+scan_angle_offset"),
             "{:?}",

@@ -178,46 +178,97 @@ pub fn run(a: DemoArgs) -> Result<()> {
     let mut failed = Vec::new();
     let mut undetermined = Vec::new();
     let mut rows = Vec::new();
-    for e in &cal.estimates {
-        let truth: f64 = e.members.iter().map(|(n, c)| c * truth_of(n)).sum();
-        let dev = e.estimate - truth;
-        let tol = issue6_tolerance(&e.members);
-        let ok = dev.abs() <= 3.0 * e.sigma && tol.is_none_or(|t| dev.abs() <= t);
+    // A scanner with an along-track angle (Palmer) has boresight roll and the scan-angle offset
+    // estimated apart (they are not identical there); issue 6's rotation about the scan axis is
+    // then their combination, with σ from the estimates' covariance.
+    let has = |e: &alscal_calib::adjust::Estimate, p: Param| e.members.iter().any(|(n, _)| n == p.name());
+    let roll_row = cal
+        .estimates
+        .iter()
+        .position(|e| has(e, Param::BoresightRoll) && !has(e, Param::ScanAngleOffset));
+    let offset_row = cal
+        .estimates
+        .iter()
+        .position(|e| has(e, Param::ScanAngleOffset) && !has(e, Param::BoresightRoll));
+    let scan_axis = roll_row.zip(offset_row);
+    let mut report = |name: &str,
+                      unit: &str,
+                      estimate: f64,
+                      truth: f64,
+                      sigma: f64,
+                      tol: Option<f64>,
+                      navigation: &std::collections::BTreeMap<String, f64>| {
+        let dev = estimate - truth;
+        let ok = dev.abs() <= 3.0 * sigma && tol.is_none_or(|t| dev.abs() <= t);
         if !ok {
-            failed.push(e.name.clone());
+            failed.push(name.to_string());
         }
         // Met by the design, or by the luck of this realisation?
-        let determined = tol.is_none_or(|t| 3.0 * e.sigma <= t);
+        let determined = tol.is_none_or(|t| 3.0 * sigma <= t);
         if !determined {
             undetermined.push(format!(
                 "{} (3σ = {:.4} {} against {} {})",
-                e.name,
-                3.0 * e.sigma,
-                e.unit,
+                name,
+                3.0 * sigma,
+                unit,
                 tol.unwrap_or(0.0),
-                e.unit
+                unit
             ));
         }
         rows.push(serde_json::json!({
-            "name": e.name, "unit": e.unit, "estimate": e.estimate, "truth": truth, "sigma": e.sigma,
-            "deviation_sigmas": dev / e.sigma, "tolerance": tol, "pass": ok,
-            "sigma_navigation": e.sigma_navigation, "determined_to_tolerance": determined,
+            "name": name, "unit": unit, "estimate": estimate, "truth": truth, "sigma": sigma,
+            "deviation_sigmas": dev / sigma, "tolerance": tol, "pass": ok,
+            "sigma_navigation": navigation, "determined_to_tolerance": determined,
         }));
-        let share = e
-            .sigma_navigation
+        let share = navigation
             .iter()
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map_or(String::new(), |(n, v)| format!("{n} {v:.6}"));
         println!(
             "   {:50} {:>+12.6} {:>+12.6} {:>10.6} {:>+7.2} {:>9}  {:5}  {}",
-            e.name,
-            e.estimate,
+            name,
+            estimate,
             truth,
-            e.sigma,
-            dev / e.sigma,
-            tol.map_or("-".to_string(), |t| format!("{t} {}", e.unit)),
+            sigma,
+            dev / sigma,
+            tol.map_or("-".to_string(), |t| format!("{t} {unit}")),
             if ok { "pass" } else { "FAIL" },
             share
+        );
+    };
+    let truth_row =
+        |e: &alscal_calib::adjust::Estimate| -> f64 { e.members.iter().map(|(n, c)| c * truth_of(n)).sum() };
+    for (i, e) in cal.estimates.iter().enumerate() {
+        let tol = if scan_axis.is_some_and(|(r, _)| r == i) {
+            None // the combination below carries the tolerance
+        } else {
+            issue6_tolerance(&e.members)
+        };
+        report(
+            &e.name,
+            &e.unit,
+            e.estimate,
+            truth_row(e),
+            e.sigma,
+            tol,
+            &e.sigma_navigation,
+        );
+    }
+    if let Some((r, o)) = scan_axis {
+        // The merge's sign (MODEL.md section 7): roll ∓ offset as R_LN e_x = ±e_x.
+        let c = -sim.nominal_system.mounting.matrix()[(0, 0)].signum();
+        let (estimate, sigma) = cal.combination(&[(r, 1.0), (o, c)]);
+        let (er, eo) = (&cal.estimates[r], &cal.estimates[o]);
+        let name = format!("{}{}{} (combined)", er.name, if c > 0.0 { '+' } else { '-' }, eo.name);
+        let truth = truth_row(er) + c * truth_row(eo);
+        report(
+            &name,
+            &er.unit,
+            estimate,
+            truth,
+            sigma,
+            Some(0.002),
+            &Default::default(),
         );
     }
     for p in [

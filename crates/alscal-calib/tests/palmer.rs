@@ -1,0 +1,97 @@
+//! A Palmer (conical) scanner: each pulse has an along-track angle β, and the scan-angle offset
+//! turns the beam about the scanner's x axis before `R_y(ε + β)` while boresight roll turns it
+//! after; they differ by about `Δα·β` about the scanner's z axis, so they are not one parameter
+//! there (MODEL.md section 7 needs β = 0; docs/model.md, "The along-track angle"). Merged, the
+//! difference put roll − offset 15σ (0.0006°) off here and biased the cross-track lever arm by
+//! 3.5σ on a Palmer version of the default scenario.
+
+mod common;
+
+use alscal_calib::adjust::{calibrate, Settings};
+use alscal_calib::ParamChoice;
+use alscal_model::prelude::*;
+use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern};
+use alscal_sim::Scenario;
+
+#[test]
+fn palmer_scan_angle_offset_is_estimated_apart_from_boresight_roll() {
+    let mut s = Scenario {
+        seed: 3,
+        ..Scenario::default()
+    };
+    s.scanner.pattern = ScanPattern::Palmer;
+    s.scanner.pulse_rate = 20_000.0;
+    s.flight.height = 500.0;
+    s.flight.altitudes = vec![1000.0];
+    s.flight.strips = Vec::new();
+    s.flight.area = AreaConfig {
+        centre: [0.0, 0.0],
+        length: 700.0,
+        width: 400.0,
+        direction: 0.0,
+        line_spacing: 0.0,
+        side_overlap: 0.5,
+        alternate: true,
+        cross_strips: 1,
+        cross_height: Some(800.0),
+    };
+    // Range noise only (5 mm): the test is of the model, so nothing but a wrong identity may move
+    // the estimates by more than a few of their (then small) σ. (With navigation noise the σ of a
+    // design this small are optimistic for other reasons: docs/calibration.md, Limits.)
+    s.noise = NoiseConfig {
+        range: 0.005,
+        ..Default::default()
+    };
+    let truth = common::errors(&[
+        (Param::BoresightRoll, 0.2),
+        (Param::BoresightPitch, -0.15),
+        (Param::BoresightYaw, 0.25),
+        (Param::ScanAngleOffset, 0.05),
+        (Param::LeverArmScannerY, 0.05),
+        (Param::RangeBias, 0.05),
+    ]);
+    s.errors.0 = truth;
+    let (sim, survey) = common::simulate_survey(&s);
+    assert!(survey.has_along_track_angles());
+    let cal = calibrate(
+        &survey,
+        &sim.nominal_system,
+        &ParamChoice::parse("boresight,scan_angle_offset,lever_arm_scanner.y,range_bias").unwrap(),
+        &[],
+        &Settings::default(),
+    )
+    .unwrap();
+    let has = |i: usize, p: Param| cal.estimates[i].members.iter().any(|(n, _)| n == p.name());
+    let n = cal.estimates.len();
+    let value = |i: usize| -> f64 {
+        cal.estimates[i]
+            .members
+            .iter()
+            .map(|(m, c)| c * truth[Param::from_name(m).unwrap()])
+            .sum()
+    };
+    for (i, e) in cal.estimates.iter().enumerate() {
+        let dev = e.estimate - value(i);
+        println!(
+            "{:40} {:+.6} ± {:.6} (truth {:+.6}, {:+.2}σ)",
+            e.name,
+            e.estimate,
+            e.sigma,
+            value(i),
+            dev / e.sigma
+        );
+        // 3σ: a 0.3 % chance per estimate when σ is right.
+        assert!(dev.abs() <= 3.0 * e.sigma, "{} off by {:.2}σ", e.name, dev / e.sigma);
+    }
+    // Two unknowns, not one combination.
+    assert!(!(0..n).any(|i| has(i, Param::BoresightRoll) && has(i, Param::ScanAngleOffset)));
+    let roll = (0..n).find(|&i| has(i, Param::BoresightRoll)).unwrap();
+    let offset = (0..n).find(|&i| has(i, Param::ScanAngleOffset)).unwrap();
+    // The rotation about the scan axis (issue 6's quantity): roll − offset, with σ from the covariance.
+    let (combined, sigma) = cal.combination(&[(roll, 1.0), (offset, -1.0)]);
+    let dev = combined - (value(roll) - value(offset));
+    println!("roll − offset {combined:+.6} ± {sigma:.6} ({:+.2}σ)", dev / sigma);
+    assert!(dev.abs() <= 3.0 * sigma && dev.abs() <= 0.002);
+    // Far better determined than either alone (they are strongly correlated).
+    assert!(sigma < 0.5 * cal.estimates[roll].sigma.min(cal.estimates[offset].sigma));
+}
