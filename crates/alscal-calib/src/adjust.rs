@@ -1545,6 +1545,11 @@ fn check_design(
     let sol = solve_constrained(lin, &typ, &names, constraints.as_ref());
     // Level-flight pairs first: merge when the design cannot separate them.
     for (pa, pb, why) in LEVEL_FLIGHT_PAIRS {
+        // Already one unknown. (Then another unknown may still carry `pb` as a tilt part, e.g.
+        // roll with −sin p̄ · ins_attitude.d: that is not the pair.)
+        if unknowns.iter().any(|u| u.contains(pa) && u.contains(pb)) {
+            continue;
+        }
         let (Some(ia), Some(ib)) = (
             unknowns.iter().position(|u| u.contains(pa)),
             unknowns.iter().position(|u| u.contains(pb)),

@@ -27,6 +27,7 @@ pub fn simulate_survey(scenario: &Scenario) -> (Simulation, Survey) {
 }
 
 /// Constant errors from `(parameter, value)` pairs, the others zero.
+#[allow(dead_code)] // not every test that shares this module injects its own errors
 pub fn errors(values: &[(Param, f64)]) -> ErrorParams {
     let mut e = ErrorParams::zero();
     for (p, v) in values {
