@@ -748,7 +748,7 @@ fn linearize_clustered(
                     let t = m.time + dt;
                     let (Ok(pose), Ok(rate)) = (
                         survey.trajectory.interpolate_hinted(t, &mut hint),
-                        survey.trajectory.rate(t),
+                        survey.trajectory.rate_over(t, RATE_WINDOW),
                     ) else {
                         continue;
                     };
@@ -967,7 +967,7 @@ fn linearize_tv(
                     let t = m.time + dt;
                     let (Ok(pose), Ok(rate)) = (
                         survey.trajectory.interpolate_hinted(t, &mut hint),
-                        survey.trajectory.rate(t),
+                        survey.trajectory.rate_over(t, RATE_WINDOW),
                     ) else {
                         continue;
                     };
@@ -1292,6 +1292,12 @@ const ABSORBED: f64 = 1e-9;
 /// pitch motion is too small to separate them (the separate estimates would be more than three
 /// times as uncertain as their combination, a variance inflation of 1/(1 − r²) > 10).
 pub const LEVEL_FLIGHT_CORRELATION: f64 = 0.95;
+
+/// Half the window of the trajectory rate in the time offset's derivative, seconds
+/// ([`alscal_model::trajectory::Trajectory::rate_over`]): ±10 epochs of a 200 Hz trajectory, short against the aircraft's
+/// attitude changes (seconds), long against the epoch-to-epoch noise whose derivative would
+/// otherwise bias the time offset.
+const RATE_WINDOW: f64 = 0.05;
 const NULL_EIGEN: f64 = 1e-9;
 
 fn solve_system(lin: &Linearized, unknowns: &[Unknown]) -> Solution {

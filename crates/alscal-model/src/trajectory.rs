@@ -229,6 +229,35 @@ impl Trajectory {
     }
 }
 
+impl Trajectory {
+    /// The pose's time derivative as the secant between the epochs about `t ± half_window`, never
+    /// closer than one epoch outside the segment that contains `t`.
+    ///
+    /// For a recorded trajectory with epoch-to-epoch (white) noise this is the rate to put in the
+    /// time offset's derivative ([`crate::jacobian`]): the segment's own derivative carries the
+    /// derivative of that noise, which is large (0.002° at 200 Hz: 0.6°/s) and correlated with the
+    /// noise of a point inside the segment, so an adjustment that uses it as the regressor of the
+    /// time offset is biased (errors in variables), most where the scan sweeps always the same way
+    /// (a polygon scanner). The secant's end epochs carry independent noise, divided by the wider
+    /// span. Near the ends the window is cut to the trajectory.
+    pub fn rate_over(&self, t: f64, half_window: f64) -> Result<PoseRate, ModelError> {
+        let k = self.segment(t, 0)?;
+        let n = self.samples.len();
+        let (start, end) = self.span();
+        let lo = self.segment((t - half_window).max(start), k)?.min(k.saturating_sub(1));
+        let hi = (self.segment((t + half_window).min(end), k)? + 1).max((k + 2).min(n - 1));
+        let (a, b) = (&self.samples[lo], &self.samples[hi]);
+        let dt = b.time - a.time;
+        let rel = self.quats[lo].inverse() * self.quats[hi];
+        Ok(PoseRate {
+            lat: (b.lat - a.lat) / dt,
+            lon: wrap_pi(b.lon - a.lon) / dt,
+            height: (b.height - a.height) / dt,
+            omega_body: rel.scaled_axis() / dt,
+        })
+    }
+}
+
 /// Rotation matrix of a unit quaternion, written out (the hot loop calls it per point).
 #[inline]
 fn quat_matrix(q: &UnitQuaternion<f64>) -> Matrix3<f64> {
@@ -276,6 +305,35 @@ mod tests {
         let p = t.interpolate(0.25).unwrap();
         let a = RollPitchYaw::from_matrix(&p.attitude.m);
         assert_relative_eq!(a.yaw.to_degrees(), -0.5, epsilon = 1e-3);
+    }
+
+    #[test]
+    fn the_windowed_rate_is_the_secant_and_skips_the_own_segment() {
+        // 200 Hz, heading turning at 2°/s, with an alternating ±0.002° heading "noise": the
+        // segment's own rate is off by 0.004°/5 ms = 0.8°/s, the secant over ±0.05 s (21 epochs,
+        // ends of opposite sign) by 0.004°/0.105 s = 0.038°/s.
+        let noise = |i: usize| if i.is_multiple_of(2) { 0.002 } else { -0.002 };
+        let t = Trajectory::new(
+            (0..400)
+                .map(|i| sample(i as f64 * 0.005, 2.0 * i as f64 * 0.005 + noise(i)))
+                .collect(),
+        )
+        .unwrap();
+        let tc = 1.0012;
+        let own = t.rate(tc).unwrap();
+        let win = t.rate_over(tc, 0.05).unwrap();
+        // ω_body about z is the heading rate here up to the roll/pitch tilt (cos of 0.02 rad).
+        let off = |r: &PoseRate| (r.omega_body.z.to_degrees() - 2.0).abs();
+        assert!((off(&own) - 0.8).abs() < 0.01, "{}", off(&own));
+        assert!((off(&win) - 0.004 / 0.105).abs() < 0.002, "{}", off(&win));
+        assert_relative_eq!(win.height, 1.0, epsilon = 1e-9);
+        // The end epochs are never the own segment's, even with a window shorter than an epoch:
+        // then the secant over the three segments around it (0.004°/0.015 s = 0.27°/s off).
+        let narrow = t.rate_over(tc, 1e-4).unwrap();
+        assert!((off(&narrow) - 0.004 / 0.015).abs() < 0.005, "{}", off(&narrow));
+        // Cut at the ends of the trajectory.
+        assert!(t.rate_over(0.001, 0.05).is_ok() && t.rate_over(1.994, 0.05).is_ok());
+        assert!(t.rate_over(2.5, 0.05).is_err());
     }
 
     #[test]
