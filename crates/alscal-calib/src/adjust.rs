@@ -638,8 +638,11 @@ struct Acc {
     diag: Vec<f64>,
     wvv: f64,
     used: usize,
-    /// Per observation of the current plane (when clustering): a (k), b (3), w·v, cluster key.
+    /// Per observation of the current plane (when clustering): a (k), b (3), w·v, navigation
+    /// sensitivities, cluster key, w.
     scratch: Vec<f64>,
+    /// Per cluster on the current plane: key, `Σ w b bᵀ`, `Σ w b v` (leave-cluster-out planes).
+    on_plane: Vec<(i64, Matrix3<f64>, Vector3<f64>)>,
     /// Score sums `Σ w ã v` per cluster (strip, time block).
     clusters: HashMap<i64, Vec<f64>>,
 }
@@ -653,6 +656,7 @@ impl Acc {
             wvv: 0.0,
             used: 0,
             scratch: Vec::new(),
+            on_plane: Vec::new(),
             clusters: HashMap::new(),
         }
     }
@@ -787,6 +791,7 @@ fn linearize_clustered(
                         push_nav_sensitivities(&mut acc.scratch, &pj, &n_ecef, w);
                         let key = cluster_key(survey.strips[oi as usize], m.time, tc);
                         acc.scratch.push(f64::from_bits(key as u64));
+                        acc.scratch.push(w);
                     }
                     acc.wvv += w * v * v;
                     acc.used += 1;
@@ -834,11 +839,51 @@ fn linearize_clustered(
                 if cluster_seconds.is_some() {
                     // Reduced rows ã = a − (N_pp⁻¹ N_pθ)ᵀ b, scores w ã v, summed per cluster; beside
                     // them the navigation scores w ã ∂v/∂e_c (see `push_nav_sensitivities`).
-                    let stride = k + 5 + N_NAV;
+                    let stride = k + 6 + N_NAV;
                     let scratch = std::mem::take(&mut acc.scratch);
+                    // Leave-cluster-out planes: a plane seen by few clusters absorbs part of each
+                    // one's common error (a GNSS position error shifts a whole block), so the
+                    // residuals at the joint fit understate it and the sandwich with them is
+                    // optimistic (by about 1.7× on a 7-strip design with white GNSS noise). A
+                    // cluster's scores use its residuals about the plane fitted without it:
+                    // `v_i + b_iᵀ δp₋c`, `δp₋c = (N_pp − N_c)⁻¹ (b_p + r_c)` with `N_c = Σ_c w b bᵀ`,
+                    // `r_c = Σ_c w b v` (the cluster jackknife of the planes, CR3 for the nuisance
+                    // unknowns; the few system unknowns' own leverage is left).
+                    acc.on_plane.clear();
                     for o in scratch.chunks_exact(stride) {
                         let key = o[k + 4 + N_NAV].to_bits() as i64;
-                        let wv = o[k + 3];
+                        let b = Vector3::new(o[k], o[k + 1], o[k + 2]);
+                        let w = o[k + 5 + N_NAV];
+                        let pos = match acc.on_plane.iter().position(|e| e.0 == key) {
+                            Some(p) => p,
+                            None => {
+                                acc.on_plane.push((key, Matrix3::zeros(), Vector3::zeros()));
+                                acc.on_plane.len() - 1
+                            }
+                        };
+                        let e = &mut acc.on_plane[pos];
+                        e.1 += b * b.transpose() * w;
+                        e.2 += b * o[k + 3];
+                    }
+                    let many = acc.on_plane.len() > 1;
+                    for e in acc.on_plane.iter_mut() {
+                        // Reused as the step δp₋c (zero where the others alone cannot fix the plane).
+                        let rest = npp - e.1;
+                        let ok = many && rest.symmetric_eigenvalues().min() > 1e-9 * npp.trace();
+                        e.2 = match (ok, rest.try_inverse()) {
+                            (true, Some(ri)) => ri * (bp + e.2),
+                            _ => Vector3::zeros(),
+                        };
+                    }
+                    for o in scratch.chunks_exact(stride) {
+                        let key = o[k + 4 + N_NAV].to_bits() as i64;
+                        let step = acc
+                            .on_plane
+                            .iter()
+                            .find(|e| e.0 == key)
+                            .map_or(Vector3::zeros(), |e| e.2);
+                        let b = Vector3::new(o[k], o[k + 1], o[k + 2]);
+                        let wv = o[k + 3] + o[k + 5 + N_NAV] * b.dot(&step);
                         let wg = &o[k + 4..k + 4 + N_NAV];
                         let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; k * (1 + N_NAV)]);
                         for j in 0..k {

@@ -1,0 +1,90 @@
+//! The cluster-robust σ on a small design (7 strips of about 12 s, 20 kHz, white GNSS, INS and
+//! range noise): planes seen by few 2 s blocks absorbed part of each block's GNSS error, and the
+//! σ were optimistic (RMS of error/σ 1.73 over these 20 estimates). With the planes' cluster
+//! jackknife (docs/calibration.md, "leave-cluster-out planes") it is 1.37: better, and still above
+//! the 1.37 that honest σ stay under with 99 % probability for 20 estimates (√(χ²₂₀,₀.₉₉/20)); the
+//! rest is documented under Limits. The bound 1.6 lies between the two states, so the test guards
+//! the correction without claiming that the σ are honest here.
+
+mod common;
+
+use alscal_calib::adjust::{calibrate, Settings};
+use alscal_calib::ParamChoice;
+use alscal_model::prelude::*;
+use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern};
+use alscal_sim::Scenario;
+
+fn deviations(seed: u64) -> Vec<f64> {
+    let mut s = Scenario {
+        seed,
+        ..Scenario::default()
+    };
+    s.scanner.pattern = ScanPattern::Sawtooth;
+    s.scanner.pulse_rate = 20_000.0;
+    s.flight.height = 500.0;
+    s.flight.altitudes = vec![1000.0];
+    s.flight.strips = Vec::new();
+    s.flight.area = AreaConfig {
+        centre: [0.0, 0.0],
+        length: 700.0,
+        width: 400.0,
+        direction: 0.0,
+        line_spacing: 0.0,
+        side_overlap: 0.5,
+        alternate: true,
+        cross_strips: 1,
+        cross_height: Some(800.0),
+    };
+    s.noise = NoiseConfig {
+        gnss_position: [0.01, 0.01, 0.015],
+        ins_attitude: [0.001, 0.001, 0.002],
+        range: 0.015,
+        scan_angle: 0.001,
+        ..Default::default()
+    };
+    let truth = common::errors(&[
+        (Param::BoresightRoll, 0.2),
+        (Param::BoresightPitch, -0.15),
+        (Param::BoresightYaw, 0.25),
+        (Param::ScanAngleOffset, 0.05),
+        (Param::LeverArmScannerY, 0.05),
+        (Param::RangeBias, 0.05),
+    ]);
+    s.errors.0 = truth;
+    let (sim, survey) = common::simulate_survey(&s);
+    let cal = calibrate(
+        &survey,
+        &sim.nominal_system,
+        &ParamChoice::parse("boresight,scan_angle_offset,lever_arm_scanner.y,range_bias").unwrap(),
+        &[],
+        &Settings::default(),
+    )
+    .unwrap();
+    cal.estimates
+        .iter()
+        .map(|e| {
+            let t: f64 = e
+                .members
+                .iter()
+                .map(|(m, c)| c * truth[Param::from_name(m).unwrap()])
+                .sum();
+            (e.estimate - t) / e.sigma
+        })
+        .collect()
+}
+
+#[test]
+fn leave_cluster_out_planes_keep_the_sigma_of_a_small_design_near_honest() {
+    let mut all = Vec::new();
+    for seed in 3..7 {
+        let z = deviations(seed);
+        println!(
+            "seed {seed}: {:?}",
+            z.iter().map(|x| format!("{x:+.2}")).collect::<Vec<_>>()
+        );
+        all.extend(z);
+    }
+    let rms = (all.iter().map(|x| x * x).sum::<f64>() / all.len() as f64).sqrt();
+    println!("RMS (estimate − truth)/σ over {}: {rms:.2}", all.len());
+    assert!(rms <= 1.6, "{rms}");
+}
