@@ -10,38 +10,21 @@ mod common;
 use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
-use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern};
-use alscal_sim::Scenario;
+use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 
 #[test]
 fn palmer_scan_angle_offset_is_estimated_apart_from_boresight_roll() {
-    let mut s = Scenario {
-        seed: 3,
-        ..Scenario::default()
-    };
-    s.scanner.pattern = ScanPattern::Palmer;
-    s.scanner.pulse_rate = 20_000.0;
-    s.flight.height = 500.0;
-    s.flight.altitudes = vec![1000.0];
-    s.flight.strips = Vec::new();
-    s.flight.area = AreaConfig {
-        centre: [0.0, 0.0],
-        length: 700.0,
-        width: 400.0,
-        direction: 0.0,
-        line_spacing: 0.0,
-        side_overlap: 0.5,
-        alternate: true,
-        cross_strips: 1,
-        cross_height: Some(800.0),
-    };
     // Range noise only (5 mm): the test is of the model, so nothing but a wrong identity may move
     // the estimates by more than a few of their (then small) σ. (With navigation noise the σ of a
     // design this small are optimistic for other reasons: docs/calibration.md, Limits.)
-    s.noise = NoiseConfig {
-        range: 0.005,
-        ..Default::default()
-    };
+    let mut s = common::small_design(
+        3,
+        ScanPattern::Palmer,
+        NoiseConfig {
+            range: 0.005,
+            ..Default::default()
+        },
+    );
     let truth = common::errors(&[
         (Param::BoresightRoll, 0.2),
         (Param::BoresightPitch, -0.15),

@@ -11,37 +11,20 @@ mod common;
 use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
-use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern};
-use alscal_sim::Scenario;
+use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 
 fn deviations(seed: u64) -> Vec<f64> {
-    let mut s = Scenario {
+    let mut s = common::small_design(
         seed,
-        ..Scenario::default()
-    };
-    s.scanner.pattern = ScanPattern::Sawtooth;
-    s.scanner.pulse_rate = 20_000.0;
-    s.flight.height = 500.0;
-    s.flight.altitudes = vec![1000.0];
-    s.flight.strips = Vec::new();
-    s.flight.area = AreaConfig {
-        centre: [0.0, 0.0],
-        length: 700.0,
-        width: 400.0,
-        direction: 0.0,
-        line_spacing: 0.0,
-        side_overlap: 0.5,
-        alternate: true,
-        cross_strips: 1,
-        cross_height: Some(800.0),
-    };
-    s.noise = NoiseConfig {
-        gnss_position: [0.01, 0.01, 0.015],
-        ins_attitude: [0.001, 0.001, 0.002],
-        range: 0.015,
-        scan_angle: 0.001,
-        ..Default::default()
-    };
+        ScanPattern::Sawtooth,
+        NoiseConfig {
+            gnss_position: [0.01, 0.01, 0.015],
+            ins_attitude: [0.001, 0.001, 0.002],
+            range: 0.015,
+            scan_angle: 0.001,
+            ..Default::default()
+        },
+    );
     let truth = common::errors(&[
         (Param::BoresightRoll, 0.2),
         (Param::BoresightPitch, -0.15),

@@ -11,45 +11,28 @@ mod common;
 use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
-use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern};
-use alscal_sim::Scenario;
+use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 
 /// The survey of the test, with or without the 200 Hz attitude noise (same seed: the same flight,
 /// scene and other noise).
 fn time_offset_estimate(attitude_noise: bool) -> (f64, f64) {
-    let mut s = Scenario {
-        seed: 5,
-        ..Scenario::default()
-    };
-    s.scanner.pattern = ScanPattern::Polygon;
-    s.scanner.pulse_rate = 20_000.0;
-    s.flight.height = 500.0;
-    s.flight.altitudes = vec![1000.0];
-    s.flight.strips = Vec::new();
-    s.flight.area = AreaConfig {
-        centre: [0.0, 0.0],
-        length: 700.0,
-        width: 400.0,
-        direction: 0.0,
-        line_spacing: 0.0,
-        side_overlap: 0.5,
-        alternate: true,
-        cross_strips: 1,
-        cross_height: Some(800.0),
-    };
     // White noise only (the σ then need no navigation model); the attitude scatter at the old
     // default's size (a navigation-grade INS at 200 Hz).
-    s.noise = NoiseConfig {
-        gnss_position: [0.01, 0.01, 0.015],
-        ins_attitude: if attitude_noise {
-            [0.002, 0.002, 0.004]
-        } else {
-            [0.0; 3]
+    let mut s = common::small_design(
+        5,
+        ScanPattern::Polygon,
+        NoiseConfig {
+            gnss_position: [0.01, 0.01, 0.015],
+            ins_attitude: if attitude_noise {
+                [0.002, 0.002, 0.004]
+            } else {
+                [0.0; 3]
+            },
+            range: 0.015,
+            scan_angle: 0.001,
+            ..Default::default()
         },
-        range: 0.015,
-        scan_angle: 0.001,
-        ..Default::default()
-    };
+    );
     let truth = common::errors(&[
         (Param::BoresightRoll, 0.2),
         (Param::BoresightPitch, -0.15),

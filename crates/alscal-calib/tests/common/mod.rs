@@ -3,7 +3,7 @@
 
 use alscal_calib::Survey;
 use alscal_model::prelude::*;
-use alscal_sim::scenario::Scenario;
+use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern, Scenario};
 use alscal_sim::simulate::{PulseRecord, Simulation};
 
 /// Simulates `scenario` and returns it with the survey as a user has it: the recorded trajectory,
@@ -34,4 +34,33 @@ pub fn errors(values: &[(Param, f64)]) -> ErrorParams {
         e[*p] = *v;
     }
     e
+}
+
+/// The small design of the σ and model tests: three 700 m lines 50 % overlapped at 500 m and again
+/// at 1000 m above ground, both directions, one cross strip at 800 m, 20 kHz (7 strips of about 12 s,
+/// 0.6–0.9 M pulses) over the default terrain and buildings, with `pattern`, `noise` and `seed`.
+#[allow(dead_code)] // not every test that shares this module flies it
+pub fn small_design(seed: u64, pattern: ScanPattern, noise: NoiseConfig) -> Scenario {
+    let mut s = Scenario {
+        seed,
+        ..Scenario::default()
+    };
+    s.scanner.pattern = pattern;
+    s.scanner.pulse_rate = 20_000.0;
+    s.flight.height = 500.0;
+    s.flight.altitudes = vec![1000.0];
+    s.flight.strips = Vec::new();
+    s.flight.area = AreaConfig {
+        centre: [0.0, 0.0],
+        length: 700.0,
+        width: 400.0,
+        direction: 0.0,
+        line_spacing: 0.0,
+        side_overlap: 0.5,
+        alternate: true,
+        cross_strips: 1,
+        cross_height: Some(800.0),
+    };
+    s.noise = noise;
+    s
 }
