@@ -10,12 +10,12 @@
 //! (`Summary::navigation_error_mean`): over one flight a constant error and the mean of a slow one
 //! are the same thing, and no calibration can tell them apart.
 
+mod common;
+
 use alscal_calib::adjust::{calibrate, Calibration, Settings};
-use alscal_calib::control::read_control;
 use alscal_calib::stats::{discrepancies, Discrepancies};
 use alscal_calib::{ParamChoice, Survey};
 use alscal_model::prelude::*;
-use alscal_sim::control::{control_csv, control_zone, surveyed_control};
 use alscal_sim::{PulseRecord, PulseSink, Scenario, SimError, Simulation, Summary};
 
 /// Keeps only what the scanner records (the full records of 4.7 M pulses would take 0.5 GB).
@@ -87,12 +87,7 @@ fn calibrate_scenario(scenario: &Scenario) -> Outcome {
     let nominal = sim.nominal_system.clone();
     let survey = Survey::new(sim.navigation.recorded.clone(), rec.ms, rec.strips, &nominal).unwrap();
     // The control as a user gets it: control.csv, read by the calibrate command's reader.
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("control.csv");
-    let zone = control_zone(&sim);
-    std::fs::write(&path, control_csv(&surveyed_control(&sim), zone)).unwrap();
-    let crs = format!("utm:{}{}", zone.zone, if zone.north { "n" } else { "s" });
-    let control = read_control(&path, &crs, &survey.frame).unwrap();
+    let control = common::control_as_read(&sim, &survey);
     assert!(control.len() >= 40, "{}", control.len());
     // The slow navigation errors' model, as the simulator writes it (navigation_noise.toml) and the
     // demo passes it: the σ then cover the errors' correlation between strips.

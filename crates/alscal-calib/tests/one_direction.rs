@@ -8,10 +8,8 @@
 mod common;
 
 use alscal_calib::adjust::{calibrate, Settings};
-use alscal_calib::control::read_control;
 use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
-use alscal_sim::control::{control_csv, control_zone, surveyed_control};
 use alscal_sim::scenario::{AreaConfig, TerrainKind};
 use alscal_sim::Scenario;
 
@@ -30,12 +28,7 @@ fn flat_ground_in_one_direction_keeps_roll_and_yaw_apart_and_reports_what_it_can
     };
     let (sim, survey) = common::simulate_survey(&s);
     // As the demo runs it: the surveyed ground control (control.csv) and the navigation model.
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("control.csv");
-    let zone = control_zone(&sim);
-    std::fs::write(&path, control_csv(&surveyed_control(&sim), zone)).unwrap();
-    let crs = format!("utm:{}{}", zone.zone, if zone.north { "n" } else { "s" });
-    let control = read_control(&path, &crs, &survey.frame).unwrap();
+    let control = common::control_as_read(&sim, &survey);
     let settings = Settings {
         navigation: Some(sim.scenario.noise.navigation_noise()),
         ..Settings::default()

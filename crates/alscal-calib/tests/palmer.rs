@@ -7,8 +7,6 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Settings};
-use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 
@@ -25,34 +23,22 @@ fn palmer_scan_angle_offset_is_estimated_apart_from_boresight_roll() {
             ..Default::default()
         },
     );
-    let truth = common::errors(&[
-        (Param::BoresightRoll, 0.2),
-        (Param::BoresightPitch, -0.15),
-        (Param::BoresightYaw, 0.25),
-        (Param::ScanAngleOffset, 0.05),
-        (Param::LeverArmScannerY, 0.05),
-        (Param::RangeBias, 0.05),
-    ]);
-    s.errors.0 = truth;
-    let (sim, survey) = common::simulate_survey(&s);
+    let (truth, survey, cal) = common::simulate_and_calibrate(
+        &mut s,
+        &[
+            (Param::BoresightRoll, 0.2),
+            (Param::BoresightPitch, -0.15),
+            (Param::BoresightYaw, 0.25),
+            (Param::ScanAngleOffset, 0.05),
+            (Param::LeverArmScannerY, 0.05),
+            (Param::RangeBias, 0.05),
+        ],
+        "boresight,scan_angle_offset,lever_arm_scanner.y,range_bias",
+    );
     assert!(survey.has_along_track_angles());
-    let cal = calibrate(
-        &survey,
-        &sim.nominal_system,
-        &ParamChoice::parse("boresight,scan_angle_offset,lever_arm_scanner.y,range_bias").unwrap(),
-        &[],
-        &Settings::default(),
-    )
-    .unwrap();
     let has = |i: usize, p: Param| cal.estimates[i].members.iter().any(|(n, _)| n == p.name());
     let n = cal.estimates.len();
-    let value = |i: usize| -> f64 {
-        cal.estimates[i]
-            .members
-            .iter()
-            .map(|(m, c)| c * truth[Param::from_name(m).unwrap()])
-            .sum()
-    };
+    let value = |i: usize| common::truth_of(&cal.estimates[i], &truth);
     for (i, e) in cal.estimates.iter().enumerate() {
         let dev = e.estimate - value(i);
         println!(

@@ -8,8 +8,6 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Settings};
-use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 
@@ -25,34 +23,21 @@ fn deviations(seed: u64) -> Vec<f64> {
             ..Default::default()
         },
     );
-    let truth = common::errors(&[
-        (Param::BoresightRoll, 0.2),
-        (Param::BoresightPitch, -0.15),
-        (Param::BoresightYaw, 0.25),
-        (Param::ScanAngleOffset, 0.05),
-        (Param::LeverArmScannerY, 0.05),
-        (Param::RangeBias, 0.05),
-    ]);
-    s.errors.0 = truth;
-    let (sim, survey) = common::simulate_survey(&s);
-    let cal = calibrate(
-        &survey,
-        &sim.nominal_system,
-        &ParamChoice::parse("boresight,scan_angle_offset,lever_arm_scanner.y,range_bias").unwrap(),
-        &[],
-        &Settings::default(),
-    )
-    .unwrap();
+    let (truth, _, cal) = common::simulate_and_calibrate(
+        &mut s,
+        &[
+            (Param::BoresightRoll, 0.2),
+            (Param::BoresightPitch, -0.15),
+            (Param::BoresightYaw, 0.25),
+            (Param::ScanAngleOffset, 0.05),
+            (Param::LeverArmScannerY, 0.05),
+            (Param::RangeBias, 0.05),
+        ],
+        "boresight,scan_angle_offset,lever_arm_scanner.y,range_bias",
+    );
     cal.estimates
         .iter()
-        .map(|e| {
-            let t: f64 = e
-                .members
-                .iter()
-                .map(|(m, c)| c * truth[Param::from_name(m).unwrap()])
-                .sum();
-            (e.estimate - t) / e.sigma
-        })
+        .map(|e| (e.estimate - common::truth_of(e, &truth)) / e.sigma)
         .collect()
 }
 

@@ -8,8 +8,6 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Settings};
-use alscal_calib::ParamChoice;
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 
@@ -33,31 +31,21 @@ fn time_offset_estimate(attitude_noise: bool) -> (f64, f64) {
             ..Default::default()
         },
     );
-    let truth = common::errors(&[
-        (Param::BoresightRoll, 0.2),
-        (Param::BoresightPitch, -0.15),
-        (Param::BoresightYaw, 0.25),
-        (Param::LeverArmScannerX, 0.05),
-        (Param::RangeBias, 0.05),
-        (Param::TimeOffset, 0.0005),
-    ]);
-    s.errors.0 = truth;
-    let (sim, survey) = common::simulate_survey(&s);
-    let cal = calibrate(
-        &survey,
-        &sim.nominal_system,
-        &ParamChoice::parse("boresight,lever_arm_scanner.x,range_bias,time_offset").unwrap(),
-        &[],
-        &Settings::default(),
-    )
-    .unwrap();
+    let (truth, _, cal) = common::simulate_and_calibrate(
+        &mut s,
+        &[
+            (Param::BoresightRoll, 0.2),
+            (Param::BoresightPitch, -0.15),
+            (Param::BoresightYaw, 0.25),
+            (Param::LeverArmScannerX, 0.05),
+            (Param::RangeBias, 0.05),
+            (Param::TimeOffset, 0.0005),
+        ],
+        "boresight,lever_arm_scanner.x,range_bias,time_offset",
+    );
     println!("attitude noise {attitude_noise}:");
     for e in &cal.estimates {
-        let t: f64 = e
-            .members
-            .iter()
-            .map(|(m, c)| c * truth[Param::from_name(m).unwrap()])
-            .sum();
+        let t = common::truth_of(e, &truth);
         println!(
             "  {:45} {:+.6} ± {:.6} (truth {t:+.6}, {:+.2}σ)",
             e.name,

@@ -1,13 +1,15 @@
 //! Shared by the calibration tests that simulate a survey with alscal-sim (an independent
 //! implementation of the survey): run a scenario and keep what the scanner records.
 
-use alscal_calib::Survey;
+use alscal_calib::adjust::{calibrate, Calibration, ControlTarget, Estimate, Settings};
+use alscal_calib::{ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern, Scenario};
 use alscal_sim::simulate::{PulseRecord, Simulation};
 
 /// Simulates `scenario` and returns it with the survey as a user has it: the recorded trajectory,
 /// the measurements, their strips, and the nominal system.
+#[allow(dead_code)]
 pub fn simulate_survey(scenario: &Scenario) -> (Simulation, Survey) {
     let sim = Simulation::prepare(scenario).unwrap();
     let mut records: Vec<PulseRecord> = Vec::new();
@@ -63,4 +65,49 @@ pub fn small_design(seed: u64, pattern: ScanPattern, noise: NoiseConfig) -> Scen
     };
     s.noise = noise;
     s
+}
+
+/// Injects `truth` (the other errors zero) into `scenario`, simulates it and calibrates the listed
+/// parameters from the strips alone with the default settings: the truth, the survey and the
+/// calibration.
+#[allow(dead_code)]
+pub fn simulate_and_calibrate(
+    scenario: &mut Scenario,
+    truth: &[(Param, f64)],
+    params: &str,
+) -> (ErrorParams, Survey, Calibration) {
+    let truth = errors(truth);
+    scenario.errors.0 = truth;
+    let (sim, survey) = simulate_survey(scenario);
+    let cal = calibrate(
+        &survey,
+        &sim.nominal_system,
+        &ParamChoice::parse(params).unwrap(),
+        &[],
+        &Settings::default(),
+    )
+    .unwrap();
+    (truth, survey, cal)
+}
+
+/// The true value of an estimate (its members' combination of `truth`).
+#[allow(dead_code)]
+pub fn truth_of(e: &Estimate, truth: &ErrorParams) -> f64 {
+    e.members
+        .iter()
+        .map(|(m, c)| c * truth[Param::from_name(m).unwrap()])
+        .sum()
+}
+
+/// The simulation's surveyed control as a user gets it: written to control.csv (its UTM zone) and
+/// read back by the calibrate command's reader.
+#[allow(dead_code)]
+pub fn control_as_read(sim: &Simulation, survey: &Survey) -> Vec<ControlTarget> {
+    use alscal_sim::control::{control_csv, control_zone, surveyed_control};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("control.csv");
+    let zone = control_zone(sim);
+    std::fs::write(&path, control_csv(&surveyed_control(sim), zone)).unwrap();
+    let crs = format!("utm:{}{}", zone.zone, if zone.north { "n" } else { "s" });
+    alscal_calib::control::read_control(&path, &crs, &survey.frame).unwrap()
 }
