@@ -433,8 +433,11 @@ fn push_nav_sensitivities(
 /// made with clusters (`linearize_*` with `cluster_seconds`).
 ///
 /// Two parts:
-/// - **within a cluster** (one strip's time block), empirical: `C/(C − 1) Σ_b g_b g_bᵀ` with
-///   `g_b = Σ_{i∈b} w_i ã_i v_i` the block's score (ã the row with the planes eliminated);
+/// - **within a cluster** (one strip's time block), empirical: `(C − 1)/C Σ_b u_b u_bᵀ` with
+///   `u_b = (I − M_b S⁻¹)⁻¹ g_b` (the cluster jackknife, CR3: `M_b = Σ_{i∈b} w_i ã_i ã_iᵀ`, `S⁻¹`
+///   the `inverse` over `set`), `g_b = Σ_{i∈b} w_i ã_i v_i` the block's score (ã the row with the
+///   planes eliminated); `C/(C − 1) Σ_b g_b g_bᵀ` (CR1) where the shares `M_b` are not kept (the
+///   time-varying path);
 /// - **between clusters**, from the navigation error model when it is given: the estimates'
 ///   error from a slow error `e_c(t)` is `S⁻¹ Σ_b h_{b,c} e_c(t_b)` with `h_{b,c} = Σ_{i∈b} w_i ã_i
 ///   ∂v_i/∂e_c`, so its covariance adds `Σ_c Σ_{b,b'} h_{b,c} h_{b',c}ᵀ σ_c² exp(−|t_b − t_b'|/τ_c)`.
@@ -452,6 +455,7 @@ fn push_nav_sensitivities(
 fn sandwich_meat(
     lin: &Linearized,
     set: &[usize],
+    inverse: &DMatrix<f64>,
     unknowns: &[Unknown],
     tv: Option<&TvModel>,
     settings: &Settings,
@@ -467,18 +471,37 @@ fn sandwich_meat(
             navigation,
         };
     }
+    let mut jackknifed = 0usize;
     for g in &lin.clusters {
+        let mut u = nalgebra::DVector::from_fn(m, |i, _| g[set[i]]);
+        if lin.leverage {
+            // The cluster jackknife of the system unknowns (CR3): leaving cluster c out moves
+            // them by S⁻¹ u_c with u_c = (I − M_c S⁻¹)⁻¹ g_c, M_c = Σ_c w ã ãᵀ its share of S.
+            // With few clusters carrying a parameter, g_c alone understates the spread (the fit
+            // has leant towards each of them).
+            let off = k * (1 + N_NAV);
+            let mc = DMatrix::from_fn(m, m, |i, j| g[off + set[i] * k + set[j]]);
+            let lhs = DMatrix::<f64>::identity(m, m) - mc * inverse;
+            if let Some(x) = lhs.lu().solve(&u).filter(|x| x.iter().all(|v| v.is_finite())) {
+                u = x;
+                jackknifed += 1;
+            }
+        }
         for i in 0..m {
-            let gi = g[set[i]];
-            if gi == 0.0 {
+            if u[i] == 0.0 {
                 continue;
             }
             for j in 0..m {
-                meat[(i, j)] += gi * g[set[j]];
+                meat[(i, j)] += u[i] * u[j];
             }
         }
     }
-    meat *= nc as f64 / (nc as f64 - 1.0);
+    // CR3's factor (C − 1)/C where every cluster was jackknifed, CR1's C/(C − 1) otherwise.
+    meat *= if lin.leverage && jackknifed == nc {
+        (nc as f64 - 1.0) / nc as f64
+    } else {
+        nc as f64 / (nc as f64 - 1.0)
+    };
     let Some(nav) = settings.navigation.as_ref() else {
         return Meat {
             empirical: meat,
@@ -606,8 +629,12 @@ struct Linearized {
     wvv: f64,
     /// Observations with non-zero weight.
     used: usize,
-    /// Score sums per cluster, when asked for.
+    /// Per cluster, when asked for: the score sums `Σ w ã v` (k), the navigation scores
+    /// `Σ w ã ∂v/∂e_c` (k per component of [`NAV_PARAMS`]) and, when `leverage`, the cluster's
+    /// share of S, `Σ w ã ãᵀ` (k × k, row-major): [`cluster_len`].
     clusters: Vec<Vec<f64>>,
+    /// Whether `clusters` holds each cluster's share of S (the constant-parameter path).
+    leverage: bool,
     /// The strip of each cluster (time-varying case only; empty otherwise).
     cluster_strips: Vec<u16>,
     /// The key of each cluster ([`cluster_key`]).
@@ -625,6 +652,11 @@ struct SparseBlocks {
     index: Vec<(usize, usize, usize)>,
     data: Vec<f64>,
     cols: Vec<u32>,
+}
+
+/// Length of a cluster's entry in [`Linearized::clusters`] on the constant-parameter path.
+fn cluster_len(k: usize) -> usize {
+    k * (1 + N_NAV) + k * k
 }
 
 fn block_len(k: usize) -> usize {
@@ -883,14 +915,25 @@ fn linearize_clustered(
                             .find(|e| e.0 == key)
                             .map_or(Vector3::zeros(), |e| e.2);
                         let b = Vector3::new(o[k], o[k + 1], o[k + 2]);
-                        let wv = o[k + 3] + o[k + 5 + N_NAV] * b.dot(&step);
+                        let w = o[k + 5 + N_NAV];
+                        let wv = o[k + 3] + w * b.dot(&step);
                         let wg = &o[k + 4..k + 4 + N_NAV];
-                        let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; k * (1 + N_NAV)]);
+                        let entry = acc.clusters.entry(key).or_insert_with(|| vec![0.0; cluster_len(k)]);
+                        let mut red = [0.0f64; MAX_UNKNOWNS];
                         for j in 0..k {
-                            let red = o[j] - (0..3).map(|r| o[k + r] * m[r * k + j]).sum::<f64>();
-                            entry[j] += red * wv;
+                            red[j] = o[j] - (0..3).map(|r| o[k + r] * m[r * k + j]).sum::<f64>();
+                            entry[j] += red[j] * wv;
                             for (c, g) in wg.iter().enumerate() {
-                                entry[k * (1 + c) + j] += red * g;
+                                entry[k * (1 + c) + j] += red[j] * g;
+                            }
+                        }
+                        // The cluster's share of S, Σ_c w ã ãᵀ: its leverage on the system
+                        // unknowns (`sandwich_meat`).
+                        let lev = &mut entry[k * (1 + N_NAV)..];
+                        for i in 0..k {
+                            let wr = w * red[i];
+                            for j in 0..k {
+                                lev[i * k + j] += wr * red[j];
                             }
                         }
                     }
@@ -905,6 +948,7 @@ fn linearize_clustered(
     Linearized {
         k,
         sparse: None,
+        leverage: cluster_seconds.is_some(),
         cluster_strips: Vec::new(),
         cluster_keys: acc.clusters.keys().copied().collect(),
         clusters: acc.clusters.into_values().collect(),
@@ -1219,6 +1263,7 @@ fn linearize_tv(
         blocks: Vec::new(),
         wvv,
         used,
+        leverage: false,
         cluster_strips: clusters.keys().map(|key| cluster_of(*key, 1.0).0).collect(),
         cluster_keys: clusters.keys().copied().collect(),
         clusters: clusters.into_values().collect(),
@@ -1998,7 +2043,7 @@ fn covariance(
     // independent observations within a strip's time block.
     let nc = lin.clusters.len();
     let all: Vec<usize> = (0..k).collect();
-    let parts = sandwich_meat(&lin, &all, unknowns, tv, settings);
+    let parts = sandwich_meat(&lin, &all, &sol.inverse, unknowns, tv, settings);
     let meat = parts.total();
     // Each slow navigation error's share of each σ: the sandwich with that error's part alone.
     let mut nav_parts: Vec<std::collections::BTreeMap<String, f64>> = vec![Default::default(); k];
@@ -2190,7 +2235,7 @@ fn honest_reselection(
             ci += v * v.transpose() / ev;
         }
         let inv = DMatrix::from_fn(m, m, |i, j| ci[(i, j)] / (d[i] * d[j]).sqrt());
-        let meat = sandwich_meat(&lin, set, unknowns, None, settings).total();
+        let meat = sandwich_meat(&lin, set, &inv, unknowns, None, settings).total();
         let sandwich = &inv * meat * &inv;
         let sig = (0..m)
             .map(|i| (inv[(i, i)].max(0.0).sqrt() * cal.sigma0).max(sandwich[(i, i)].max(0.0).sqrt()))
