@@ -66,6 +66,9 @@ pub enum Robust {
     Huber,
     /// Tukey's biweight, c = 4.685.
     Tukey,
+    /// Least squares with Tukey's rejection: weight one within 4.685 σ̂, zero beyond (the
+    /// navigation random effects' step, `Settings::random_effects_seconds`).
+    Rejection,
 }
 
 impl Robust {
@@ -91,6 +94,14 @@ impl Robust {
                 } else {
                     let t = 1.0 - u * u;
                     (t * t, C * C / 6.0 * (1.0 - t * t * t))
+                }
+            }
+            Robust::Rejection => {
+                const C: f64 = 4.685;
+                if e.abs() >= C {
+                    (0.0, 0.5 * C * C)
+                } else {
+                    (1.0, 0.5 * e * e)
                 }
             }
         }
@@ -126,6 +137,11 @@ pub struct Settings {
     /// Length of the time blocks (per strip) within which observations may be correlated, for
     /// the cluster-robust standard deviations, seconds.
     pub cluster_seconds: f64,
+    /// With a navigation error model: the length of the blocks (per strip) over which each
+    /// navigation error is one random effect, seconds (the GNSS epoch interval of a 2 Hz
+    /// solution, so that the white part is one value per block); `None`: least squares with the
+    /// model's sandwich σ only (docs/calibration.md, "Navigation errors as random effects").
+    pub random_effects_seconds: Option<f64>,
     /// Inner iterations stop when every step is below this fraction of its standard deviation.
     pub step_tolerance: f64,
     /// Outer iterations stop when the estimates moved less than this fraction of their standard
@@ -156,6 +172,7 @@ impl Default for Settings {
             max_sigma_ratio: 0.3,
             unobservable_sigma_ratio: 3.0,
             cluster_seconds: 2.0,
+            random_effects_seconds: Some(0.5),
             step_tolerance: 0.02,
             outer_tolerance: 1.0,
             typical_tolerance: 1e-2,
@@ -275,8 +292,14 @@ pub struct Estimate {
     pub initial: f64,
     /// Estimated value.
     pub estimate: f64,
-    /// Its standard deviation: the larger of `sigma_formal` and `sigma_cluster`.
+    /// Its standard deviation: with the navigation errors as random effects
+    /// ([`Calibration::navigation_effects`]) the joint estimator's; otherwise the larger of
+    /// `sigma_formal` and `sigma_cluster`.
     pub sigma: f64,
+    /// With the navigation random effects: what the least-squares estimate (before the step) had,
+    /// the larger of `sigma_formal` and `sigma_cluster`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_least_squares: Option<f64>,
     /// Formal standard deviation, σ0 √(S⁻¹)ᵢᵢ (independent observations).
     pub sigma_formal: f64,
     /// Cluster-robust standard deviation (observations of one strip within
@@ -285,8 +308,8 @@ pub struct Estimate {
     /// blocks and strips.
     pub sigma_cluster: f64,
     /// With a navigation error model: the standard deviation that each slow navigation error
-    /// (`ins_attitude.n` … `gnss_bias_ned.d`) alone contributes (their squares add to the model's
-    /// share of `sigma_cluster`²), to show which one limits the estimate.
+    /// (`ins_attitude.n` … `gnss_bias_ned.d`) alone contributes to the least-squares estimate
+    /// (their squares add to the model's share of `sigma_cluster`²), to show which one limits it.
     #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub sigma_navigation: std::collections::BTreeMap<String, f64>,
     /// Typical size.
@@ -354,8 +377,25 @@ pub struct Calibration {
     #[serde(skip)]
     pub covariance_formal: DMatrix<f64>,
     /// The cluster-robust covariance over the estimates (NaN with fewer than two clusters).
+    /// With the navigation random effects, both are the joint estimator's covariance.
     #[serde(skip)]
     pub covariance_cluster: DMatrix<f64>,
+    /// The navigation errors estimated as random effects (a navigation error model was given and
+    /// no `--time-varying` terms), or `None` (least squares).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub navigation_effects: Option<NavigationEffects>,
+}
+
+/// The navigation random effects of a calibration (docs/calibration.md, "Navigation errors as
+/// random effects").
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NavigationEffects {
+    /// Length of a random effect's block within a strip, seconds.
+    pub block_seconds: f64,
+    /// Blocks (strip, time) with observations.
+    pub blocks: usize,
+    /// Random-effect unknowns (modelled components × blocks).
+    pub random_effects: usize,
 }
 
 impl Calibration {
@@ -553,6 +593,407 @@ fn sandwich_meat(
     }
 }
 
+/// Generalised least squares with the navigation errors as random effects
+/// (docs/calibration.md, "Navigation errors as random effects"): each navigation component `c`
+/// of the model is one unknown per cluster (strip, `random_effects_seconds` block), `u_{c,b}`,
+/// with the prior covariance `σ_c² exp(−|t_b − t_b'|/τ_c) + δ_bb' w_c²` (the slow part between
+/// blocks; `w_c²` the variance of the white part's mean over a block), estimated jointly with the
+/// system unknowns and the planes. From the least-squares solution at which `lin` was made, one
+/// Gauss-Newton step of the joint system
+///
+/// ```text
+/// [ S    H          ] [δθ]   [g_θ]
+/// [ Hᵀ   S_uu + K⁻¹ ] [ u] = [g_u]
+/// ```
+///
+/// (`H` the reduced θ–u block: the navigation scores `h_{b,c}`; `S_uu` the reduced u–u block;
+/// the planes eliminated as in `S`) gives the estimates; its inverse, times σ0², their
+/// covariance. For an unknown that carries a navigation component (`ins_attitude.n`, a merged
+/// `boresight.yaw+ins_attitude.d`) the quantity is the unknown plus that component's mean over
+/// the blocks, as for the least-squares estimate (the truth to compare with is the constant error
+/// plus the flight mean). `None` without the clusters' shares (`lin.leverage`), with fewer than two
+/// clusters, without a modelled component, or when the joint system is larger than
+/// [`MAX_RANDOM_EFFECTS`].
+fn navigation_gls(
+    lin: &Linearized,
+    unknowns: &[Unknown],
+    nav: &NavigationNoise,
+    block_seconds: f64,
+    sigma0: f64,
+) -> Option<NavigationGls> {
+    if !lin.leverage || lin.clusters.len() < 2 {
+        return None;
+    }
+    let k = lin.k;
+    let nc = lin.clusters.len();
+    // (component, its model, axis)
+    let comps: Vec<(usize, alscal_formats::navnoise::GaussMarkov, usize)> = (0..N_NAV)
+        .filter_map(|c| {
+            let (model, axis) = if c < 3 { (nav.ins, c) } else { (nav.gnss, c - 3) };
+            model.and_then(|m| (m.sigma[axis] > 0.0).then_some((c, m, axis)))
+        })
+        .collect();
+    let nu = comps.len() * nc;
+    if nu == 0 || nu > MAX_RANDOM_EFFECTS {
+        return None;
+    }
+    let index: HashMap<i64, usize> = lin.cluster_keys.iter().enumerate().map(|(i, key)| (*key, i)).collect();
+    let times: Vec<f64> = lin
+        .cluster_keys
+        .iter()
+        .map(|key| cluster_of(*key, block_seconds).1)
+        .collect();
+    let n = k + nu;
+    let col = |ci: usize, b: usize| k + ci * nc + b;
+    let mut f = DMatrix::<f64>::zeros(n, n);
+    for i in 0..k {
+        for j in 0..k {
+            f[(i, j)] = lin.s[i * k + j];
+        }
+    }
+    let qoff = k * (1 + N_NAV) + k * k;
+    let goff = qoff + N_NAV * N_NAV;
+    let mut rhs = nalgebra::DVector::<f64>::zeros(n);
+    for j in 0..k {
+        rhs[j] = lin.g[j];
+    }
+    for (b, g) in lin.clusters.iter().enumerate() {
+        for (ci, &(c, _, _)) in comps.iter().enumerate() {
+            for j in 0..k {
+                let h = g[k * (1 + c) + j];
+                f[(j, col(ci, b))] = h;
+                f[(col(ci, b), j)] = h;
+            }
+            for (di, &(d, _, _)) in comps.iter().enumerate() {
+                f[(col(ci, b), col(di, b))] += g[qoff + c * N_NAV + d];
+            }
+            rhs[col(ci, b)] = g[goff + c];
+        }
+    }
+    for ((ka, kb), cell) in &lin.nav_cross {
+        let (Some(&a), Some(&b)) = (index.get(ka), index.get(kb)) else {
+            continue;
+        };
+        for (ci, &(c, _, _)) in comps.iter().enumerate() {
+            for (di, &(d, _, _)) in comps.iter().enumerate() {
+                f[(col(ci, a), col(di, b))] += cell[c * N_NAV + d];
+            }
+        }
+    }
+    // The prior K_c⁻¹, in the normal matrix's units (the data's information is S / σ0²).
+    let mut precisions = Vec::with_capacity(comps.len());
+    for (ci, &(_, model, axis)) in comps.iter().enumerate() {
+        let white = model.white_mean_variance(axis, block_seconds);
+        let kc = DMatrix::from_fn(nc, nc, |a, b| {
+            model.covariance(axis, times[a] - times[b]) + if a == b { white } else { 0.0 }
+        });
+        let pc = kc.cholesky()?.inverse();
+        for a in 0..nc {
+            for b in 0..nc {
+                f[(col(ci, a), col(ci, b))] += pc[(a, b)] * sigma0 * sigma0;
+            }
+        }
+        precisions.push(pc);
+    }
+    // Unit-diagonal scaling (mixed units), then Cholesky; an unknown the data do not see at all
+    // (zero diagonal) keeps a zero row.
+    let d: Vec<f64> = (0..n)
+        .map(|i| if f[(i, i)] > 0.0 { f[(i, i)].sqrt() } else { 0.0 })
+        .collect();
+    let fs = DMatrix::from_fn(n, n, |i, j| {
+        if d[i] > 0.0 && d[j] > 0.0 {
+            f[(i, j)] / (d[i] * d[j])
+        } else if i == j {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let chol = fs.cholesky()?;
+    let unscale = |mut m: DMatrix<f64>| {
+        for (i, di) in d.iter().enumerate() {
+            let inv = if *di > 0.0 { 1.0 / di } else { 0.0 };
+            m.row_mut(i).iter_mut().for_each(|x| *x *= inv);
+        }
+        m
+    };
+    // F⁻¹ x = D⁻¹ Fs⁻¹ D⁻¹ x: solves only (the factor is the cost; no inverse of F).
+    let step = unscale(chol.solve(&unscale(DMatrix::from_column_slice(n, 1, rhs.as_slice()))));
+    // The quantities reported: l_j = e_j (+ the carried components' block mean).
+    let mut l = DMatrix::<f64>::zeros(n, k);
+    for (j, u) in unknowns.iter().enumerate() {
+        l[(j, j)] = 1.0;
+        for (ci, &(c, _, _)) in comps.iter().enumerate() {
+            if let Some((_, coef)) = u.members.iter().find(|(q, _)| *q == NAV_PARAMS[c]) {
+                for b in 0..nc {
+                    l[(col(ci, b), j)] += coef / nc as f64;
+                }
+            }
+        }
+    }
+    let x = unscale(chol.solve(&unscale(l.clone()))); // F⁻¹ L (n × k)
+    let covariance = l.transpose() * &x * (sigma0 * sigma0);
+    // The prior's share of the sandwich: σ0⁴ Xᵀ K⁻¹ X (the prior's "observations" have covariance K).
+    let mut prior = DMatrix::<f64>::zeros(k, k);
+    for (ci, pc) in precisions.iter().enumerate() {
+        let xc = x.rows(k + ci * nc, nc);
+        prior += xc.transpose() * pc * xc;
+    }
+    prior *= sigma0.powi(4);
+    Some(NavigationGls {
+        step: (l.transpose() * &step).iter().copied().collect(),
+        covariance,
+        blocks: nc,
+        random_effects: nu,
+        solution: step.column(0).iter().copied().collect(),
+        x,
+        prior,
+        components: comps.iter().map(|c| c.0).collect(),
+        index,
+    })
+}
+
+/// Most navigation random effects (components × blocks) [`navigation_gls`] solves densely (a
+/// Cholesky factor of about 6000², 290 MB and some 10 s): 8 minutes of scanning in 0.5 s blocks
+/// with all six components. Longer surveys keep the least-squares estimates with the model's
+/// sandwich σ (said in the warnings).
+pub const MAX_RANDOM_EFFECTS: usize = 6_000;
+
+/// [`navigation_gls`]'s result.
+struct NavigationGls {
+    /// Per unknown, the step from the least-squares solution (to the unknown plus the flight mean
+    /// of a carried navigation component).
+    step: Vec<f64>,
+    /// Their formal covariance, σ0² Lᵀ F⁻¹ L.
+    covariance: DMatrix<f64>,
+    /// Blocks (strip, time) with observations.
+    blocks: usize,
+    /// Random-effect unknowns.
+    random_effects: usize,
+    /// The joint step [δθ; u] (n).
+    solution: Vec<f64>,
+    /// F⁻¹ L (n × k).
+    x: DMatrix<f64>,
+    /// σ0⁴ Xᵀ K⁻¹ X: the prior's share of the sandwich.
+    prior: DMatrix<f64>,
+    /// The modelled components (indices into [`NAV_PARAMS`]), in column order.
+    components: Vec<usize>,
+    /// Block key → block index.
+    index: HashMap<i64, usize>,
+}
+
+/// The sandwich covariance of [`navigation_gls`]'s estimates, `Xᵀ (C/(C − 1) Σ_c s_c s_cᵀ) X +
+/// σ0⁴ Xᵀ K⁻¹ X` with `s_c` cluster `c`'s score over the joint unknowns at the joint solution
+/// (`Settings::cluster_seconds` clusters; residuals `r = v + ã δθ + e u_b − bᵀ N_pp⁻¹ Σ_b' E_b' u_b'`
+/// with the planes re-fitted): the white navigation noise within a block (the INS noise at
+/// 200 Hz moves hundreds of pulses alike) is not in the formal covariance, which assumes
+/// independent observations. The control planes' priors have no score here; the formal
+/// covariance carries them.
+#[allow(clippy::too_many_arguments)]
+fn navigation_gls_sandwich(
+    ctx: &Ctx,
+    system: &SystemModel,
+    unknowns: &[Unknown],
+    planes: &[PlaneState],
+    sigma_hat: f64,
+    gls: &NavigationGls,
+    block_seconds: f64,
+    cluster_seconds: f64,
+) -> DMatrix<f64> {
+    let k = unknowns.len();
+    let nc = gls.index.len();
+    let ncomp = gls.components.len();
+    let cols = columns(unknowns);
+    let jac = JacobianEvaluator::new(system);
+    let dt = jac.georeferencer().time_offset;
+    let survey = ctx.survey;
+    let frame = &survey.frame;
+    let inv_sp2 = 1.0 / (ctx.sigma_p * ctx.sigma_p);
+    let dtheta = &gls.solution[..k];
+    let u = &gls.solution[k..];
+    let xt = gls.x.transpose(); // k × n
+                                // Per cluster: tᶜ = Xᵀ s_c (k), summed over its observations.
+    let scores = ctx
+        .set
+        .patches
+        .par_iter()
+        .zip(planes.par_iter())
+        .fold(
+            || (HashMap::<i64, Vec<f64>>::new(), Vec::<f64>::new()),
+            |(mut acc, mut obs), (patch, pl)| {
+                let n_ecef = frame.r.transpose() * pl.n;
+                let mut npp = Matrix3::<f64>::zeros();
+                let mut bp = Vector3::<f64>::zeros();
+                let mut npt = vec![0.0f64; 3 * k];
+                // Per block on the plane: index, E_b (3 × ncomp).
+                let mut blocks: Vec<(usize, Vec<f64>)> = Vec::new();
+                let mut a = [0.0f64; MAX_UNKNOWNS];
+                let mut hint = 0usize;
+                obs.clear();
+                // Per observation: a (k), b (3), e (ncomp), v, w, block slot, cluster key.
+                let stride = k + 3 + ncomp + 4;
+                for &oi in &ctx.set.obs[patch.start as usize..patch.end as usize] {
+                    let m = &survey.measurements[oi as usize];
+                    let t = m.time + dt;
+                    let (Ok(pose), Ok(rate)) = (
+                        survey.trajectory.interpolate_hinted(t, &mut hint),
+                        survey.trajectory.rate_over(t, RATE_WINDOW),
+                    ) else {
+                        continue;
+                    };
+                    let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle, m.along_angle);
+                    let xl = frame.to_local(&pj.point);
+                    let d = xl - pl.c;
+                    let v = pl.n.dot(&d) - pl.s;
+                    let (rw, _) = ctx.robust.weight_rho(v / sigma_hat);
+                    let w = rw * inv_sp2;
+                    if w <= 0.0 {
+                        continue;
+                    }
+                    let strip = survey.strips[oi as usize];
+                    let Some(&blk) = gls.index.get(&cluster_key(strip, m.time, block_seconds)) else {
+                        continue;
+                    };
+                    for (j, (ci, f)) in cols.iter().enumerate() {
+                        let c = pj.columns.column(*ci);
+                        a[j] = (n_ecef.x * c[0] + n_ecef.y * c[1] + n_ecef.z * c[2]) * f;
+                    }
+                    let b = Vector3::new(pl.t1.dot(&d), pl.t2.dot(&d), -1.0);
+                    let slot = match blocks.iter().position(|(i, _)| *i == blk) {
+                        Some(p) => p,
+                        None => {
+                            blocks.push((blk, vec![0.0; 3 * ncomp]));
+                            blocks.len() - 1
+                        }
+                    };
+                    obs.extend_from_slice(&a[..k]);
+                    obs.extend_from_slice(b.as_slice());
+                    for (q, &c) in gls.components.iter().enumerate() {
+                        let col = pj.columns.column(NAV_PARAMS[c].index());
+                        let e = n_ecef.x * col[0] + n_ecef.y * col[1] + n_ecef.z * col[2];
+                        obs.push(e);
+                        for r in 0..3 {
+                            blocks[slot].1[r * ncomp + q] += w * b[r] * e;
+                        }
+                    }
+                    obs.push(v);
+                    obs.push(w);
+                    obs.push(slot as f64);
+                    obs.push(f64::from_bits(cluster_key(strip, m.time, cluster_seconds) as u64));
+                    npp += b * b.transpose() * w;
+                    bp -= b * (w * v);
+                    for i in 0..k {
+                        for r in 0..3 {
+                            npt[r * k + i] += w * b[r] * a[i];
+                        }
+                    }
+                }
+                if let Some((sig_s, tilt)) = pl.prior {
+                    let ws = 1.0 / (sig_s * sig_s);
+                    npp[(2, 2)] += ws;
+                    bp[2] -= ws * pl.s;
+                    if let Some((target, sig_t)) = tilt {
+                        let wt = 1.0 / (sig_t * sig_t);
+                        npp[(0, 0)] += wt;
+                        npp[(1, 1)] += wt;
+                        bp[0] -= wt * -pl.t1.dot(&target);
+                        bp[1] -= wt * -pl.t2.dot(&target);
+                    }
+                }
+                let tr = npp.trace();
+                let Some(inv) = (if tr > 0.0 {
+                    (npp + Matrix3::identity() * (1e-12 * tr)).try_inverse()
+                } else {
+                    None
+                }) else {
+                    return (acc, obs);
+                };
+                // z = N_pp⁻¹ (b_p − Σ_b E_b u_b), so that the re-fitted plane's step is z − m δθ.
+                let mut eu = Vector3::<f64>::zeros();
+                for (blk, e) in &blocks {
+                    for r in 0..3 {
+                        eu[r] += (0..ncomp).map(|q| e[r * ncomp + q] * u[q * nc + blk]).sum::<f64>();
+                    }
+                }
+                let z = inv * (bp - eu);
+                let mut mm = vec![0.0f64; 3 * k]; // N_pp⁻¹ N_pθ
+                for r in 0..3 {
+                    for j in 0..k {
+                        mm[r * k + j] = (0..3).map(|q| inv[(r, q)] * npt[q * k + j]).sum();
+                    }
+                }
+                // Per block on the plane: N_pp⁻¹ E_b (3 × ncomp).
+                let ne: Vec<Vec<f64>> = blocks
+                    .iter()
+                    .map(|(_, e)| {
+                        let mut out = vec![0.0; 3 * ncomp];
+                        for r in 0..3 {
+                            for q in 0..ncomp {
+                                out[r * ncomp + q] = (0..3).map(|p| inv[(r, p)] * e[p * ncomp + q]).sum();
+                            }
+                        }
+                        out
+                    })
+                    .collect();
+                for o in obs.chunks_exact(stride) {
+                    let b = Vector3::new(o[k], o[k + 1], o[k + 2]);
+                    let e = &o[k + 3..k + 3 + ncomp];
+                    let (v, w, slot) = (o[k + 3 + ncomp], o[k + 4 + ncomp], o[k + 5 + ncomp] as usize);
+                    let key = o[k + 6 + ncomp].to_bits() as i64;
+                    let blk = blocks[slot].0;
+                    let mut red = [0.0f64; MAX_UNKNOWNS];
+                    let mut r = v + b.dot(&z);
+                    for j in 0..k {
+                        red[j] = o[j] - (0..3).map(|q| b[q] * mm[q * k + j]).sum::<f64>();
+                        r += red[j] * dtheta[j];
+                    }
+                    for q in 0..ncomp {
+                        r += e[q] * u[q * nc + blk];
+                    }
+                    let wr = w * r;
+                    let t = acc.entry(key).or_insert_with(|| vec![0.0; k]);
+                    // tᶜ += Xᵀ (w r ã ⊕ w r ẽ): ẽ is e at the own block minus bᵀ N_pp⁻¹ E_b' at every
+                    // block b' on the plane.
+                    for i in 0..k {
+                        let mut acc_i: f64 = (0..k).map(|j| xt[(i, j)] * red[j]).sum();
+                        for q in 0..ncomp {
+                            acc_i += xt[(i, k + q * nc + blk)] * e[q];
+                        }
+                        for ((bb, _), nb) in blocks.iter().zip(&ne) {
+                            for q in 0..ncomp {
+                                let bn = b[0] * nb[q] + b[1] * nb[ncomp + q] + b[2] * nb[2 * ncomp + q];
+                                acc_i -= xt[(i, k + q * nc + bb)] * bn;
+                            }
+                        }
+                        t[i] += wr * acc_i;
+                    }
+                }
+                (acc, obs)
+            },
+        )
+        .map(|(acc, _)| acc)
+        .reduce(HashMap::new, |mut a, b| {
+            for (key, v) in b {
+                let mine = a.entry(key).or_insert_with(|| vec![0.0; k]);
+                mine.iter_mut().zip(&v).for_each(|(x, y)| *x += y);
+            }
+            a
+        });
+    let c = scores.len() as f64;
+    let mut meat = DMatrix::<f64>::zeros(k, k);
+    for t in scores.values() {
+        for i in 0..k {
+            for j in 0..k {
+                meat[(i, j)] += t[i] * t[j];
+            }
+        }
+    }
+    if c > 1.0 {
+        meat *= c / (c - 1.0);
+    }
+    meat + &gls.prior
+}
+
 /// The meat of the sandwich by part: the empirical one within clusters, and each slow navigation
 /// error's between clusters ([`sandwich_meat`]).
 struct Meat {
@@ -635,6 +1076,9 @@ struct Linearized {
     clusters: Vec<Vec<f64>>,
     /// Whether `clusters` holds each cluster's share of S (the constant-parameter path).
     leverage: bool,
+    /// The navigation errors' normal-matrix blocks between clusters reduced by the planes
+    /// (constant path with clusters; [`efficient_sigma`]).
+    nav_cross: HashMap<(i64, i64), [f64; N_NAV * N_NAV]>,
     /// The strip of each cluster (time-varying case only; empty otherwise).
     cluster_strips: Vec<u16>,
     /// The key of each cluster ([`cluster_key`]).
@@ -656,7 +1100,7 @@ struct SparseBlocks {
 
 /// Length of a cluster's entry in [`Linearized::clusters`] on the constant-parameter path.
 fn cluster_len(k: usize) -> usize {
-    k * (1 + N_NAV) + k * k
+    k * (1 + N_NAV) + k * k + N_NAV * N_NAV + N_NAV
 }
 
 fn block_len(k: usize) -> usize {
@@ -675,8 +1119,12 @@ struct Acc {
     scratch: Vec<f64>,
     /// Per cluster on the current plane: key, `Σ w b bᵀ`, `Σ w b v` (leave-cluster-out planes).
     on_plane: Vec<(i64, Matrix3<f64>, Vector3<f64>)>,
+    /// Beside `on_plane`: `Σ w b ∂v/∂eᵀ` (3 × N_NAV, row-major), for [`efficient_sigma`].
+    on_plane_e: Vec<[f64; 3 * N_NAV]>,
     /// Score sums `Σ w ã v` per cluster (strip, time block).
     clusters: HashMap<i64, Vec<f64>>,
+    /// Per pair of clusters sharing planes: `−Σ_planes E_bᵀ N_pp⁻¹ E_b'` (N_NAV × N_NAV).
+    nav_cross: HashMap<(i64, i64), [f64; N_NAV * N_NAV]>,
 }
 
 impl Acc {
@@ -689,10 +1137,16 @@ impl Acc {
             used: 0,
             scratch: Vec::new(),
             on_plane: Vec::new(),
+            on_plane_e: Vec::new(),
             clusters: HashMap::new(),
+            nav_cross: HashMap::new(),
         }
     }
     fn merge(mut self, o: Acc) -> Acc {
+        for (key, v) in o.nav_cross {
+            let mine = self.nav_cross.entry(key).or_insert([0.0; N_NAV * N_NAV]);
+            mine.iter_mut().zip(&v).for_each(|(a, b)| *a += b);
+        }
         for (key, v) in o.clusters {
             match self.clusters.get_mut(&key) {
                 Some(mine) => mine.iter_mut().zip(&v).for_each(|(a, b)| *a += b),
@@ -882,6 +1336,7 @@ fn linearize_clustered(
                     // `r_c = Σ_c w b v` (the cluster jackknife of the planes, CR3 for the nuisance
                     // unknowns; the few system unknowns' own leverage is left).
                     acc.on_plane.clear();
+                    acc.on_plane_e.clear();
                     for o in scratch.chunks_exact(stride) {
                         let key = o[k + 4 + N_NAV].to_bits() as i64;
                         let b = Vector3::new(o[k], o[k + 1], o[k + 2]);
@@ -890,12 +1345,51 @@ fn linearize_clustered(
                             Some(p) => p,
                             None => {
                                 acc.on_plane.push((key, Matrix3::zeros(), Vector3::zeros()));
+                                acc.on_plane_e.push([0.0; 3 * N_NAV]);
                                 acc.on_plane.len() - 1
                             }
                         };
                         let e = &mut acc.on_plane[pos];
                         e.1 += b * b.transpose() * w;
                         e.2 += b * o[k + 3];
+                        let wg = &o[k + 4..k + 4 + N_NAV];
+                        let ee = &mut acc.on_plane_e[pos];
+                        for r in 0..3 {
+                            for c in 0..N_NAV {
+                                ee[r * N_NAV + c] += b[r] * wg[c];
+                            }
+                        }
+                    }
+                    // The navigation errors' block over this plane's clusters, reduced by the plane
+                    // (`efficient_sigma`): −E_bᵀ N_pp⁻¹ E_b', and the right-hand side's −E_aᵀ N_pp⁻¹ b_p.
+                    let ib = inv * bp;
+                    for (ia, ea) in acc.on_plane_e.iter().enumerate() {
+                        let mut ne = [0.0f64; 3 * N_NAV]; // N_pp⁻¹ E_a
+                        for r in 0..3 {
+                            for c in 0..N_NAV {
+                                ne[r * N_NAV + c] = (0..3).map(|q| inv[(r, q)] * ea[q * N_NAV + c]).sum();
+                            }
+                        }
+                        let entry = acc
+                            .clusters
+                            .entry(acc.on_plane[ia].0)
+                            .or_insert_with(|| vec![0.0; cluster_len(k)]);
+                        let goff = k * (1 + N_NAV) + k * k + N_NAV * N_NAV;
+                        for c in 0..N_NAV {
+                            entry[goff + c] -= (0..3).map(|r| ea[r * N_NAV + c] * ib[r]).sum::<f64>();
+                        }
+                        for (ib, eb) in acc.on_plane_e.iter().enumerate() {
+                            let cell = acc
+                                .nav_cross
+                                .entry((acc.on_plane[ib].0, acc.on_plane[ia].0))
+                                .or_insert([0.0; N_NAV * N_NAV]);
+                            for c in 0..N_NAV {
+                                for d in 0..N_NAV {
+                                    cell[c * N_NAV + d] -=
+                                        (0..3).map(|r| eb[r * N_NAV + c] * ne[r * N_NAV + d]).sum::<f64>();
+                                }
+                            }
+                        }
                     }
                     let many = acc.on_plane.len() > 1;
                     for e in acc.on_plane.iter_mut() {
@@ -929,12 +1423,20 @@ fn linearize_clustered(
                         }
                         // The cluster's share of S, Σ_c w ã ãᵀ: its leverage on the system
                         // unknowns (`sandwich_meat`).
-                        let lev = &mut entry[k * (1 + N_NAV)..];
+                        let (lev, q) = entry[k * (1 + N_NAV)..].split_at_mut(k * k);
                         for i in 0..k {
                             let wr = w * red[i];
                             for j in 0..k {
                                 lev[i * k + j] += wr * red[j];
                             }
+                        }
+                        // Σ w ∂v/∂e ∂v/∂eᵀ and −Σ w ∂v/∂e v (`efficient_sigma`).
+                        let (q, gu) = q.split_at_mut(N_NAV * N_NAV);
+                        for c in 0..N_NAV {
+                            for d in 0..N_NAV {
+                                q[c * N_NAV + d] += wg[c] * wg[d] / w;
+                            }
+                            gu[c] -= wg[c] * o[k + 3] / w;
                         }
                     }
                     acc.scratch = scratch;
@@ -949,6 +1451,7 @@ fn linearize_clustered(
         k,
         sparse: None,
         leverage: cluster_seconds.is_some(),
+        nav_cross: acc.nav_cross,
         cluster_strips: Vec::new(),
         cluster_keys: acc.clusters.keys().copied().collect(),
         clusters: acc.clusters.into_values().collect(),
@@ -1264,6 +1767,7 @@ fn linearize_tv(
         wvv,
         used,
         leverage: false,
+        nav_cross: HashMap::new(),
         cluster_strips: clusters.keys().map(|key| cluster_of(*key, 1.0).0).collect(),
         cluster_keys: clusters.keys().copied().collect(),
         clusters: clusters.into_values().collect(),
@@ -2611,18 +3115,85 @@ fn calibrate_with(
     );
     let k_all = lin.k;
     let k = unknowns.len();
-    let covariance_formal = formal.view((0, 0), (k, k)).into_owned();
-    let covariance_cluster = sandwich.view((0, 0), (k, k)).into_owned();
+    let mut covariance_formal = formal.view((0, 0), (k, k)).into_owned();
+    let mut covariance_cluster = sandwich.view((0, 0), (k, k)).into_owned();
+    // With a navigation error model (constant parameters): the navigation errors as random
+    // effects, one generalised least-squares step from the least-squares solution.
+    let mut navigation_effects = None;
+    let mut sig_gls: Option<Vec<f64>> = None;
+    if let (Some(nav), None, Some(block_seconds)) = (
+        settings.navigation.as_ref(),
+        tv_model.as_ref(),
+        settings.random_effects_seconds,
+    ) {
+        // Weights that fall with the residual, taken at the least-squares solution whose residuals
+        // still hold the navigation errors, bias the step (range bias +1σ, range scale −2.5σ with
+        // Tukey's weights on a survey with slow navigation errors only; +0.05σ and −1.7σ without):
+        // equal weights, without the least-squares solution's rejections.
+        let ctx = Ctx {
+            robust: match ctx.robust {
+                Robust::Tukey | Robust::Rejection => Robust::Rejection,
+                Robust::Huber | Robust::None => Robust::None,
+            },
+            ..ctx
+        };
+        let lin_re = linearize_clustered(&ctx, &system, &unknowns, &planes, sigma_hat, Some(block_seconds));
+        match navigation_gls(&lin_re, &unknowns, nav, block_seconds, sigma0) {
+            Some(gls) => {
+                let sandwich = navigation_gls_sandwich(
+                    &ctx,
+                    &system,
+                    &unknowns,
+                    &planes,
+                    sigma_hat,
+                    &gls,
+                    block_seconds,
+                    settings.cluster_seconds,
+                );
+                for (u, d) in unknowns.iter().zip(&gls.step) {
+                    u.add(&mut system.errors, *d);
+                }
+                sig_gls = Some(
+                    (0..k)
+                        .map(|i| {
+                            gls.covariance[(i, i)]
+                                .max(0.0)
+                                .sqrt()
+                                .max(sandwich[(i, i)].max(0.0).sqrt())
+                        })
+                        .collect(),
+                );
+                covariance_formal = gls.covariance.clone();
+                covariance_cluster = sandwich;
+                navigation_effects = Some(NavigationEffects {
+                    block_seconds,
+                    blocks: gls.blocks,
+                    random_effects: gls.random_effects,
+                });
+            }
+            None => warnings.push(format!(
+                "the navigation errors were not estimated as random effects (no modelled component, fewer \
+                 than two time blocks, a singular joint system, or more than {MAX_RANDOM_EFFECTS} random \
+                 effects): the estimates are the least-squares ones with the model's sandwich σ"
+            )),
+        }
+    }
     let n_constraints = constraints.as_ref().map_or(0, |c| c.nrows().min(k_all));
     let redundancy = lin.used.saturating_sub(k_all + 3 * planes.len() - n_constraints).max(1);
     let (_, outliers) = robust_cost(&resid, sigma_hat, settings.robust);
+    // From the estimator's covariance: S⁻¹ for least squares, the joint one with random effects.
+    let corr_source = if navigation_effects.is_some() {
+        covariance_formal.clone()
+    } else {
+        sol.inverse.view((0, 0), (k, k)).into_owned()
+    };
     let correlation = (0..k)
         .map(|i| {
             (0..k)
                 .map(|j| {
-                    let d = (sol.inverse[(i, i)] * sol.inverse[(j, j)]).sqrt();
+                    let d = (corr_source[(i, i)] * corr_source[(j, j)]).sqrt();
                     if d > 0.0 {
-                        (sol.inverse[(i, j)] / d).clamp(-1.0, 1.0)
+                        (corr_source[(i, j)] / d).clamp(-1.0, 1.0)
                     } else {
                         0.0
                     }
@@ -2654,7 +3225,8 @@ fn calibrate_with(
             unit: u.unit().to_string(),
             initial: u.value(&system0.errors),
             estimate: u.value(&system.errors),
-            sigma: *s,
+            sigma: sig_gls.as_ref().map_or(*s, |g| g[i]),
+            sigma_least_squares: sig_gls.is_some().then_some(*s),
             sigma_formal: sig_formal[i],
             sigma_cluster: sig_cluster[i],
             sigma_navigation: nav_parts[i].clone(),
@@ -2705,6 +3277,7 @@ fn calibrate_with(
         sigma_hat,
         covariance_formal,
         covariance_cluster,
+        navigation_effects,
     })
 }
 
@@ -3024,7 +3597,7 @@ mod tests {
     #[test]
     fn robust_weights_are_the_derivative_of_rho_over_e() {
         // ψ(e) = ρ'(e) and w = ψ(e)/e: check by central differences (h = 1e-6, error ~h²).
-        for r in [Robust::None, Robust::Huber, Robust::Tukey] {
+        for r in [Robust::None, Robust::Huber, Robust::Tukey, Robust::Rejection] {
             for e in [-6.0, -3.0, -1.0, -0.2, 0.3, 1.2, 2.5, 4.0] {
                 let h = 1e-6;
                 let psi = (r.weight_rho(e + h).1 - r.weight_rho(e - h).1) / (2.0 * h);
@@ -3154,6 +3727,183 @@ mod tests {
             println!("δθ[{i}] {} vs {} (σ {sigma:.3e}, {dev:.2e} σ)", x_schur[i], x_dense[i]);
             assert!(dev < 0.01, "δθ[{i}] {} vs {} (σ {sigma})", x_schur[i], x_dense[i]);
         }
+    }
+
+    /// The navigation random effects' joint step and covariance (`navigation_gls`: the planes
+    /// eliminated from the u–u block and the right-hand side, the prior added) against a dense
+    /// solve over all unknowns, system, random effects and planes, with the rows from central
+    /// finite differences of the residuals (a navigation error of one block enters that block's
+    /// observations through the constant parameter of the same name, as the model says).
+    #[test]
+    fn navigation_random_effects_match_a_dense_solve() {
+        use crate::synthetic::{building_grid, Ground, Scene, SyntheticSurvey};
+        use alscal_formats::navnoise::GaussMarkov;
+        use alscal_sensitivity::design::NominalStrip;
+        let mut truth = SystemModel::default();
+        truth.errors[Param::BoresightRoll] = 0.1;
+        truth.errors[Param::RangeBias] = 0.05;
+        let base = NominalStrip {
+            flying_height: 300.0,
+            length: 200.0,
+            pulse_rate: 2000.0,
+            scan_rate: 20.0,
+            ..Default::default()
+        };
+        let s = SyntheticSurvey {
+            strips: vec![
+                NominalStrip { heading: 0.0, ..base },
+                NominalStrip {
+                    heading: 180.0,
+                    cross_offset: 60.0,
+                    ..base
+                },
+            ],
+            scene: Scene {
+                ground: Ground::Plane { ge: 0.02, gn: 0.0 },
+                buildings: building_grid(300.0, 50.0, 2),
+            },
+            truth,
+            range_noise: 0.01,
+            angle_noise: 0.0,
+            attitude_oscillation: (0.5, 0.3),
+            seed: 5,
+        };
+        let d = s.generate();
+        let system = SystemModel::default();
+        let survey = Survey::new(d.trajectory, d.measurements, d.strips, &system).unwrap();
+        let settings = Settings::default();
+        let mut points = Vec::new();
+        let mut set = patches_at(&survey, &system, &[], &settings, 5.0, None, &mut points);
+        set.patches.truncate(20);
+        let planes = initial_planes(&set, &[], &[]);
+        let unknowns = vec![
+            Unknown::single(Param::BoresightRoll),
+            Unknown::single(Param::RangeBias),
+            Unknown::single(Param::BoresightPitch),
+        ];
+        let ctx = Ctx {
+            survey: &survey,
+            set: &set,
+            sigma_p: 0.05,
+            robust: Robust::None,
+        };
+        let nav = NavigationNoise {
+            gnss: Some(GaussMarkov {
+                sigma: [0.02, 0.02, 0.03],
+                correlation_time: 1200.0,
+                white: [0.005, 0.005, 0.008],
+                white_rate: 2.0,
+            }),
+            ins: Some(GaussMarkov {
+                sigma: [0.0025, 0.0025, 0.005],
+                correlation_time: 600.0,
+                white: [0.0; 3],
+                white_rate: 0.0,
+            }),
+        };
+        let tb = 0.5;
+        let lin = linearize_clustered(&ctx, &system, &unknowns, &planes, 1.0, Some(tb));
+        let gls = navigation_gls(&lin, &unknowns, &nav, tb, 1.0).expect("solved");
+        let k = unknowns.len();
+        let nobs = set.patches.last().unwrap().end as usize;
+        // The blocks in the order of the implementation's columns.
+        let mut keys: Vec<(i64, usize)> = gls.index.iter().map(|(key, i)| (*key, *i)).collect();
+        keys.sort_by_key(|x| x.1);
+        let nb = keys.len();
+        assert!(nb >= 8, "{nb} blocks");
+        let block_of: Vec<usize> = set.obs[..nobs]
+            .iter()
+            .map(|&oi| {
+                let key = cluster_key(survey.strips[oi as usize], survey.measurements[oi as usize].time, tb);
+                gls.index[&key]
+            })
+            .collect();
+        let nu = N_NAV * nb;
+        let n = k + nu + 3 * planes.len();
+        let mut v0 = Vec::new();
+        residuals(&ctx, &system, &planes, &mut v0);
+        let mut jac = DMatrix::<f64>::zeros(nobs, n);
+        let (mut vp, mut vm) = (Vec::new(), Vec::new());
+        let mut fd = |add: &dyn Fn(&mut SystemModel, f64), h: f64, out: &mut dyn FnMut(usize, f64)| {
+            let (mut sp, mut sm) = (system.clone(), system.clone());
+            add(&mut sp, h);
+            add(&mut sm, -h);
+            residuals(&ctx, &sp, &planes, &mut vp);
+            residuals(&ctx, &sm, &planes, &mut vm);
+            for i in 0..nobs {
+                out(i, (vp[i] - vm[i]) / (2.0 * h));
+            }
+        };
+        for (c, u) in unknowns.iter().enumerate() {
+            fd(&|m, h| u.add(&mut m.errors, h), 1e-4, &mut |i, x| jac[(i, c)] = x);
+        }
+        for (c, p) in NAV_PARAMS.iter().enumerate() {
+            let mut col = vec![0.0; nobs];
+            fd(&|m, h| m.errors[*p] += h, 1e-4, &mut |i, x| col[i] = x);
+            for i in 0..nobs {
+                jac[(i, k + c * nb + block_of[i])] = col[i];
+            }
+        }
+        for j in 0..planes.len() {
+            for q in 0..3 {
+                let h = if q < 2 { 1e-6 } else { 1e-4 };
+                let step = |x: f64| {
+                    let mut d = [0.0; 3];
+                    d[q] = x;
+                    let mut p = planes.clone();
+                    p[j] = planes[j].updated(d[0], d[1], d[2]);
+                    p
+                };
+                residuals(&ctx, &system, &step(h), &mut vp);
+                residuals(&ctx, &system, &step(-h), &mut vm);
+                for i in 0..nobs {
+                    jac[(i, k + nu + 3 * j + q)] = (vp[i] - vm[i]) / (2.0 * h);
+                }
+            }
+        }
+        let w = 1.0 / (0.05 * 0.05);
+        let mut nm = jac.transpose() * &jac * w;
+        // The prior over each component's block values (σ0 = 1).
+        let times: Vec<f64> = keys.iter().map(|(key, _)| cluster_of(*key, tb).1).collect();
+        for (c, _) in NAV_PARAMS.iter().enumerate() {
+            let (model, axis) = if c < 3 { (nav.ins.unwrap(), c) } else { (nav.gnss.unwrap(), c - 3) };
+            let kc = DMatrix::from_fn(nb, nb, |a, b| {
+                model.covariance(axis, times[a] - times[b])
+                    + if a == b { model.white_mean_variance(axis, tb) } else { 0.0 }
+            });
+            let pc = kc.try_inverse().unwrap();
+            for a in 0..nb {
+                for b in 0..nb {
+                    nm[(k + c * nb + a, k + c * nb + b)] += pc[(a, b)];
+                }
+            }
+        }
+        let v = DVector::from_column_slice(&v0[..nobs]);
+        let b = -(jac.transpose() * v) * w;
+        let ninv = nm.try_inverse().expect("full rank");
+        let x = &ninv * &b;
+        for i in 0..k {
+            let sigma = ninv[(i, i)].sqrt();
+            let dev = (gls.step[i] - x[i]).abs() / sigma;
+            println!("δθ[{i}] {:+.6e} vs {:+.6e} (σ {sigma:.3e}, {dev:.2e} σ)", gls.step[i], x[i]);
+            // As for the Schur test: the steps far below σ apart (finite differences ~1e-7 relative).
+            assert!(dev < 0.01, "δθ[{i}] {} vs {} (σ {sigma})", gls.step[i], x[i]);
+            for j in 0..k {
+                let scale = (ninv[(i, i)] * ninv[(j, j)]).sqrt();
+                let rel = (gls.covariance[(i, j)] - ninv[(i, j)]).abs() / scale;
+                assert!(rel < 1e-4, "cov[{i},{j}] {} vs {}", gls.covariance[(i, j)], ninv[(i, j)]);
+            }
+        }
+        // The random effects too (the solution's u part), against their own σ.
+        let mut worst = 0.0f64;
+        for c in 0..N_NAV {
+            for bidx in 0..nb {
+                let col = k + c * nb + bidx;
+                worst = worst.max((gls.solution[col] - x[col]).abs() / ninv[(col, col)].sqrt());
+            }
+        }
+        println!("random effects: worst {worst:.2e} σ apart");
+        assert!(worst < 0.01, "{worst}");
     }
 
     #[test]

@@ -92,7 +92,7 @@ fn calibrate_scenario(scenario: &Scenario) -> Outcome {
     // The slow navigation errors' model, as the simulator writes it (navigation_noise.toml) and the
     // demo passes it: the σ then cover the errors' correlation between strips.
     let settings = Settings {
-        navigation: Some(sim.scenario.noise.navigation_noise()),
+        navigation: Some(sim.scenario.noise.navigation_noise(&sim.scenario.navigation)),
         ..Settings::default()
     };
     let cal = calibrate(&survey, &nominal, &ParamChoice::Auto, &control, &settings).unwrap();
@@ -146,25 +146,31 @@ fn row(o: &Outcome, p: Param) -> &(String, f64, f64, f64, Option<f64>) {
     &o.rows[i]
 }
 
-/// What the default scenario shows today (σ with the navigation error model, whose honesty
-/// `navigation_covariance.rs` checks by Monte Carlo). Asserted:
+/// What the default scenario shows today (the navigation errors estimated as random effects under
+/// the navigation error model; σ checked by Monte Carlo in `navigation_covariance.rs`). Asserted:
 /// - every estimate within 3σ of its truth;
 /// - within its tolerance where the design determines it to better than the tolerance (3σ below
-///   it): the rotations about the scan axis and about the scanner's y axis (0.002°);
+///   it): the rotations about the scan axis and about the scanner's y axis and boresight yaw
+///   (0.002°), and the cross-track lever arm (1 cm);
 /// - the strip-to-strip height RMS at the noise level (within 5 % of the true system's).
 ///
 /// NOT met (reported, not loosened; `issue_6_in_full` asserts them and is ignored until they
-/// are): the range bias within 1 cm (σ 2.7 cm: the slow vertical GNSS and INS errors vary between
-/// the strips and their differences look like a range bias), and a 3σ below the tolerance for
-/// boresight yaw (σ 0.0012°) and the horizontal lever arms (σ 0.4 and 1.5 cm), which therefore
-/// meet their tolerances on some seeds only (docs/calibration.md, the default scenario).
+/// are): the along-track lever arm within 1 cm (1.10 cm off, σ 0.84 cm: it shares its signature
+/// with the time offset), and a 3σ below the tolerance for it and for the range bias (σ 0.43 cm,
+/// 0.2 cm off), which therefore meet their tolerances on most seeds, not by the design
+/// (docs/calibration.md, the default scenario).
 #[test]
 fn default_scenario_is_calibrated_from_the_strips_and_control() {
     let o = calibrate_default_scenario();
     for (name, est, truth, sigma, _) in &o.rows {
         assert!((est - truth).abs() <= 3.0 * sigma, "{name}: {est} vs {truth} ± {sigma}");
     }
-    for p in [Param::BoresightRoll, Param::BoresightPitch] {
+    for p in [
+        Param::BoresightRoll,
+        Param::BoresightPitch,
+        Param::BoresightYaw,
+        Param::LeverArmScannerY,
+    ] {
         let (name, est, truth, sigma, tol) = row(&o, p);
         let tol = tol.unwrap();
         assert!(3.0 * sigma <= tol, "{name}: σ {sigma} no longer determines it to {tol}");
@@ -184,7 +190,7 @@ fn default_scenario_is_calibrated_from_the_strips_and_control() {
 /// Issue 6's first bullet in full: every estimate within 3σ of the truth, every tolerance met.
 /// Fails today (see the test above for what and why); run with `--ignored`.
 #[test]
-#[ignore = "issue 6 not yet met in full on the default scenario: range bias 1.2 cm off (σ 2.7 cm)"]
+#[ignore = "issue 6 not yet met in full on the default scenario: along-track lever arm 1.10 cm off (σ 0.84 cm)"]
 fn issue_6_in_full() {
     let o = calibrate_default_scenario();
     let mut failures = Vec::new();

@@ -30,7 +30,7 @@ fn flat_ground_in_one_direction_keeps_roll_and_yaw_apart_and_reports_what_it_can
     // As the demo runs it: the surveyed ground control (control.csv) and the navigation model.
     let control = common::control_as_read(&sim, &survey);
     let settings = Settings {
-        navigation: Some(sim.scenario.noise.navigation_noise()),
+        navigation: Some(sim.scenario.noise.navigation_noise(&sim.scenario.navigation)),
         ..Settings::default()
     };
     let cal = calibrate(&survey, &sim.nominal_system, &ParamChoice::Auto, &control, &settings).unwrap();

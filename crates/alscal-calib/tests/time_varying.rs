@@ -495,6 +495,8 @@ fn per_strip_corrections_with_a_navigation_model_warn_that_their_sigma_is_not_va
             gnss: Some(GaussMarkov {
                 sigma: [0.02, 0.02, 0.03],
                 correlation_time: 1200.0,
+                white: [0.0; 3],
+                white_rate: 0.0,
             }),
             ins: None,
         }),

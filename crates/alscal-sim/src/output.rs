@@ -298,7 +298,7 @@ pub fn simulate_to_dir(sim: &Simulation, dir: &Path, progress: &mut dyn FnMut(u6
         .map_err(out_err)?;
     alscal_formats::system::write_system(dir.join("truth.toml"), &sim.truth_system).map_err(out_err)?;
     // The slow navigation errors' model, for the calibration's covariance.
-    let nav = sim.scenario.noise.navigation_noise();
+    let nav = sim.scenario.noise.navigation_noise(&sim.scenario.navigation);
     if !nav.is_zero() {
         alscal_formats::navnoise::write_navigation_noise(dir.join("navigation_noise.toml"), &nav).map_err(out_err)?;
     }

@@ -664,19 +664,35 @@ impl NoiseConfig {
             scan_angle: 0.001,
         }
     }
-    /// The time-correlated part as a navigation error model file
-    /// ([`alscal_formats::navnoise`]); a kind with zero σ is left out.
-    pub fn navigation_noise(&self) -> alscal_formats::navnoise::NavigationNoise {
+    /// The navigation error model file ([`alscal_formats::navnoise`]) of this noise with the
+    /// solution rates of `navigation`: the time-correlated part and, beside it, the white part at
+    /// its rate (GNSS at `gnss_rate`; INS at `ins_rate`, its roll and pitch noise as the larger of
+    /// the two about north and east, its heading noise about down). A kind whose slow part is zero
+    /// is left out.
+    pub fn navigation_noise(&self, navigation: &NavigationConfig) -> alscal_formats::navnoise::NavigationNoise {
         use alscal_formats::navnoise::{GaussMarkov, NavigationNoise};
-        let gm = |sigma: [f64; 3], tau: f64| {
+        let gm = |sigma: [f64; 3], tau: f64, white: [f64; 3], rate: f64| {
             sigma.iter().any(|s| *s > 0.0).then_some(GaussMarkov {
                 sigma,
                 correlation_time: tau,
+                white,
+                white_rate: if white.iter().any(|w| *w > 0.0) { rate } else { 0.0 },
             })
         };
+        let tilt = self.ins_attitude[0].max(self.ins_attitude[1]);
         NavigationNoise {
-            gnss: gm(self.gnss_position_correlated, self.gnss_correlation_time),
-            ins: gm(self.ins_attitude_correlated, self.ins_correlation_time),
+            gnss: gm(
+                self.gnss_position_correlated,
+                self.gnss_correlation_time,
+                self.gnss_position,
+                navigation.gnss_rate,
+            ),
+            ins: gm(
+                self.ins_attitude_correlated,
+                self.ins_correlation_time,
+                [tilt, tilt, self.ins_attitude[2]],
+                navigation.ins_rate,
+            ),
         }
     }
     /// True if every σ is zero.

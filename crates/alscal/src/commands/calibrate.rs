@@ -96,9 +96,12 @@ pub struct CalibrateArgs {
     pub knot_interval: f64,
     /// Model of the trajectory's slow (time-correlated) errors, TOML: [gnss] sigma = [n, e, d]
     /// (metres) and [ins] sigma = [n, e, d] (degrees, as [errors] ins_attitude), each with
-    /// correlation_time (seconds) of a first-order Gauss–Markov process. The standard deviations
-    /// of the estimates then include these errors' correlation between time blocks and strips
-    /// (without it only the correlation within 2 s blocks is covered). `alscal simulate` writes
+    /// correlation_time (seconds) of a first-order Gauss–Markov process, and optionally the white
+    /// part beside it: white = [n, e, d] at white_rate (Hz). Without --time-varying the slow
+    /// errors are then estimated as random effects (one per 0.5 s block and axis, with this model
+    /// as their prior), which makes the estimates far more precise; with --time-varying the
+    /// least-squares σ include these errors' correlation between time blocks and strips (without
+    /// a model only the correlation within 2 s blocks is covered). `alscal simulate` writes
     /// one (navigation_noise.toml); for real data take σ from the GNSS/INS processing report.
     /// Default: navigation_noise.toml beside the trajectory file if there is one (said on stderr
     /// and recorded in calibration.json); `none` to use no model.
@@ -350,10 +353,22 @@ pub fn print_summary(cal: &Calibration, before: &Discrepancies, after: &Discrepa
         cal.iterations.len(),
         if cal.converged { "" } else { " (NOT converged)" }
     );
+    if let Some(n) = &cal.navigation_effects {
+        println!(
+            "  navigation errors estimated as {} random effects ({} blocks of {} s, the model's Gauss–Markov prior); \
+             least-squares σ in brackets",
+            n.random_effects, n.blocks, n.block_seconds
+        );
+    }
     for e in &cal.estimates {
         println!(
-            "  {:45} {:>+12.6} ± {:.6} {} (was {:+.6})",
-            e.name, e.estimate, e.sigma, e.unit, e.initial
+            "  {:45} {:>+12.6} ± {:.6} {} (was {:+.6}){}",
+            e.name,
+            e.estimate,
+            e.sigma,
+            e.unit,
+            e.initial,
+            e.sigma_least_squares.map_or(String::new(), |s| format!(" [{s:.6}]"))
         );
     }
     for m in &cal.design_merges {

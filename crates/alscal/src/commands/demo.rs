@@ -141,13 +141,20 @@ pub fn run(a: DemoArgs) -> Result<()> {
     let (cal, before, after) =
         calibrate_and_write(&survey, &sim.nominal_system, "auto", &control, &settings, &cal_dir)?;
     let ideal = discrepancies(&survey, &sim.truth_system, &cal.patch_set, &control);
+    let effects = cal.navigation_effects.as_ref().map_or(String::new(), |n| {
+        format!(
+            ", the navigation errors as {} random effects over {} blocks of {} s",
+            n.random_effects, n.blocks, n.block_seconds
+        )
+    });
     println!(
-        "3. calibrated from the strip overlaps and {} control targets ({} observations on {} patches, {} outliers, σ0 {:.2}), {:.1} s  -> {}",
+        "3. calibrated from the strip overlaps and {} control targets ({} observations on {} patches, {} outliers, σ0 {:.2}{}), {:.1} s  -> {}",
         cal.control_targets,
         cal.observations,
         cal.patches,
         cal.outliers,
         cal.sigma0,
+        effects,
         t.elapsed().as_secs_f64(),
         cal_dir.join("report.html").display()
     );
@@ -158,7 +165,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
          their time-varying part, summary.json navigation_error_mean), with issue 6's tolerances:"
     );
     println!(
-        "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  {:5}  largest slow-navigation share of σ",
+        "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  {:5}  least-squares σ (its largest slow-navigation share)",
         "parameter", "estimate", "truth", "σ", "dev/σ", "tolerance", "3σ+tol"
     );
     let truth_of = |name: &str| -> f64 {
@@ -197,6 +204,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
                       truth: f64,
                       sigma: f64,
                       tol: Option<f64>,
+                      least_squares: Option<f64>,
                       navigation: &std::collections::BTreeMap<String, f64>| {
         let dev = estimate - truth;
         let ok = dev.abs() <= 3.0 * sigma && tol.is_none_or(|t| dev.abs() <= t);
@@ -219,11 +227,16 @@ pub fn run(a: DemoArgs) -> Result<()> {
             "name": name, "unit": unit, "estimate": estimate, "truth": truth, "sigma": sigma,
             "deviation_sigmas": dev / sigma, "tolerance": tol, "pass": ok,
             "sigma_navigation": navigation, "determined_to_tolerance": determined,
+            "sigma_least_squares": least_squares,
         }));
         let share = navigation
             .iter()
             .max_by(|a, b| a.1.total_cmp(b.1))
-            .map_or(String::new(), |(n, v)| format!("{n} {v:.6}"));
+            .map_or(String::new(), |(n, v)| format!("({n} {v:.6})"));
+        let share = match least_squares {
+            Some(ls) => format!("{ls:.6} {share}"),
+            None => share,
+        };
         println!(
             "   {:50} {:>+12.6} {:>+12.6} {:>10.6} {:>+7.2} {:>9}  {:5}  {}",
             name,
@@ -251,6 +264,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
             truth_row(e),
             e.sigma,
             tol,
+            e.sigma_least_squares,
             &e.sigma_navigation,
         );
     }
@@ -268,6 +282,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
             truth,
             sigma,
             Some(0.002),
+            None,
             &Default::default(),
         );
     }
