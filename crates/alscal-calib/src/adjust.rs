@@ -432,6 +432,32 @@ struct Ctx<'a> {
     robust: Robust,
 }
 
+/// One observation of a plane at the current system: the pulse's Jacobian, its offset `d` from
+/// the plane's centre (local frame), the residual `v` along the normal and the weight `w` (robust
+/// weight / σ_p²); `None` for a pulse outside the trajectory or with weight zero.
+#[inline]
+fn plane_observation(
+    ctx: &Ctx,
+    jac: &JacobianEvaluator,
+    dt: f64,
+    pl: &PlaneState,
+    oi: u32,
+    sigma_hat: f64,
+    hint: &mut usize,
+) -> Option<(alscal_model::jacobian::PointJacobian, Vector3<f64>, f64, f64)> {
+    let survey = ctx.survey;
+    let m = &survey.measurements[oi as usize];
+    let t = m.time + dt;
+    let pose = survey.trajectory.interpolate_hinted(t, hint).ok()?;
+    let rate = survey.trajectory.rate_over(t, RATE_WINDOW).ok()?;
+    let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle, m.along_angle);
+    let d = survey.frame.to_local(&pj.point) - pl.c;
+    let v = pl.n.dot(&d) - pl.s;
+    let (rw, _) = ctx.robust.weight_rho(v / sigma_hat);
+    let w = rw / (ctx.sigma_p * ctx.sigma_p);
+    (w > 0.0).then_some((pj, d, v, w))
+}
+
 /// Unknown columns: index into the Jacobian and the factor 1/c.
 fn columns(unknowns: &[Unknown]) -> Vec<(usize, f64)> {
     unknowns
@@ -808,7 +834,6 @@ fn navigation_gls_sandwich(
     let dt = jac.georeferencer().time_offset;
     let survey = ctx.survey;
     let frame = &survey.frame;
-    let inv_sp2 = 1.0 / (ctx.sigma_p * ctx.sigma_p);
     let dtheta = &gls.solution[..k];
     let u = &gls.solution[k..];
     let xt = gls.x.transpose(); // k × n
@@ -833,23 +858,10 @@ fn navigation_gls_sandwich(
                 // Per observation: a (k), b (3), e (ncomp), v, w, block slot, cluster key.
                 let stride = k + 3 + ncomp + 4;
                 for &oi in &ctx.set.obs[patch.start as usize..patch.end as usize] {
-                    let m = &survey.measurements[oi as usize];
-                    let t = m.time + dt;
-                    let (Ok(pose), Ok(rate)) = (
-                        survey.trajectory.interpolate_hinted(t, &mut hint),
-                        survey.trajectory.rate_over(t, RATE_WINDOW),
-                    ) else {
+                    let Some((pj, d, v, w)) = plane_observation(ctx, &jac, dt, pl, oi, sigma_hat, &mut hint) else {
                         continue;
                     };
-                    let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle, m.along_angle);
-                    let xl = frame.to_local(&pj.point);
-                    let d = xl - pl.c;
-                    let v = pl.n.dot(&d) - pl.s;
-                    let (rw, _) = ctx.robust.weight_rho(v / sigma_hat);
-                    let w = rw * inv_sp2;
-                    if w <= 0.0 {
-                        continue;
-                    }
+                    let m = &survey.measurements[oi as usize];
                     let strip = survey.strips[oi as usize];
                     let Some(&blk) = gls.index.get(&cluster_key(strip, m.time, block_seconds)) else {
                         continue;
@@ -1215,7 +1227,6 @@ fn linearize_clustered(
     let frame = &survey.frame;
     let bl = block_len(k);
     let mut blocks = vec![0.0; planes.len() * bl];
-    let inv_sp2 = 1.0 / (ctx.sigma_p * ctx.sigma_p);
     let acc = ctx
         .set
         .patches
@@ -1234,23 +1245,10 @@ fn linearize_clustered(
                 let mut hint = 0usize;
                 acc.scratch.clear();
                 for &oi in &ctx.set.obs[patch.start as usize..patch.end as usize] {
-                    let m = &survey.measurements[oi as usize];
-                    let t = m.time + dt;
-                    let (Ok(pose), Ok(rate)) = (
-                        survey.trajectory.interpolate_hinted(t, &mut hint),
-                        survey.trajectory.rate_over(t, RATE_WINDOW),
-                    ) else {
+                    let Some((pj, d, v, w)) = plane_observation(ctx, &jac, dt, pl, oi, sigma_hat, &mut hint) else {
                         continue;
                     };
-                    let pj = jac.at_pose(&pose, &rate, m.range, m.scan_angle, m.along_angle);
-                    let x = frame.to_local(&pj.point);
-                    let d = x - pl.c;
-                    let v = pl.n.dot(&d) - pl.s;
-                    let (rw, _) = ctx.robust.weight_rho(v / sigma_hat);
-                    let w = rw * inv_sp2;
-                    if w <= 0.0 {
-                        continue;
-                    }
+                    let m = &survey.measurements[oi as usize];
                     for (j, (ci, f)) in cols.iter().enumerate() {
                         let c = pj.columns.column(*ci);
                         a[j] = (n_ecef.x * c[0] + n_ecef.y * c[1] + n_ecef.z * c[2]) * f;
@@ -3607,11 +3605,9 @@ mod tests {
         }
     }
 
-    /// The Schur-reduced normal equations against a dense solve built from central finite
-    /// differences of the residuals (independent of the analytic rows and of the reduction):
-    /// `S = (N⁻¹)_θθ⁻¹` and `S⁻¹ g = (N⁻¹ b)_θ` for the full normal matrix `N = JᵀWJ`, `b = −JᵀWv`.
-    #[test]
-    fn schur_reduction_matches_a_dense_finite_difference_solve() {
+    /// The small synthetic survey of the dense finite-difference checks: two opposite strips of
+    /// 200 m at 300 m over a slope with buildings, the first 20 patches and their seed planes.
+    fn dense_check_survey() -> (Survey, PatchSet, Vec<PlaneState>) {
         use crate::synthetic::{building_grid, Ground, Scene, SyntheticSurvey};
         use alscal_sensitivity::design::NominalStrip;
         let mut truth = SystemModel::default();
@@ -3646,17 +3642,61 @@ mod tests {
         let d = s.generate();
         let system = SystemModel::default();
         let survey = Survey::new(d.trajectory, d.measurements, d.strips, &system).unwrap();
-        let settings = Settings::default();
         let mut points = Vec::new();
-        let mut set = patches_at(&survey, &system, &[], &settings, 5.0, None, &mut points);
+        let mut set = patches_at(&survey, &system, &[], &Settings::default(), 5.0, None, &mut points);
         set.patches.truncate(20);
         assert_eq!(set.patches.len(), 20);
         let planes = initial_planes(&set, &[], &[]);
-        let unknowns = vec![
+        (survey, set, planes)
+    }
+
+    /// The unknowns of the dense checks.
+    fn dense_check_unknowns() -> Vec<Unknown> {
+        vec![
             Unknown::single(Param::BoresightRoll),
             Unknown::single(Param::RangeBias),
             Unknown::single(Param::BoresightPitch),
-        ];
+        ]
+    }
+
+    /// Central finite differences of the first `nobs` residuals over each plane's three
+    /// unknowns (1e-6 rad for the tilts, 1e-4 m for the offset), into `jac` from column `col0`.
+    fn plane_columns_by_differences(
+        ctx: &Ctx,
+        system: &SystemModel,
+        planes: &[PlaneState],
+        nobs: usize,
+        jac: &mut DMatrix<f64>,
+        col0: usize,
+    ) {
+        let (mut vp, mut vm) = (Vec::new(), Vec::new());
+        for j in 0..planes.len() {
+            for q in 0..3 {
+                let h = if q < 2 { 1e-6 } else { 1e-4 };
+                let step = |x: f64| {
+                    let mut d = [0.0; 3];
+                    d[q] = x;
+                    let mut p = planes.to_vec();
+                    p[j] = planes[j].updated(d[0], d[1], d[2]);
+                    p
+                };
+                residuals(ctx, system, &step(h), &mut vp);
+                residuals(ctx, system, &step(-h), &mut vm);
+                for i in 0..nobs {
+                    jac[(i, col0 + 3 * j + q)] = (vp[i] - vm[i]) / (2.0 * h);
+                }
+            }
+        }
+    }
+
+    /// The Schur-reduced normal equations against a dense solve built from central finite
+    /// differences of the residuals (independent of the analytic rows and of the reduction):
+    /// `S = (N⁻¹)_θθ⁻¹` and `S⁻¹ g = (N⁻¹ b)_θ` for the full normal matrix `N = JᵀWJ`, `b = −JᵀWv`.
+    #[test]
+    fn schur_reduction_matches_a_dense_finite_difference_solve() {
+        let (survey, set, planes) = dense_check_survey();
+        let system = SystemModel::default();
+        let unknowns = dense_check_unknowns();
         let ctx = Ctx {
             survey: &survey,
             set: &set,
@@ -3684,23 +3724,7 @@ mod tests {
                 jac[(i, c)] = (vp[i] - vm[i]) / (2.0 * h);
             }
         }
-        for j in 0..planes.len() {
-            for q in 0..3 {
-                let h = if q < 2 { 1e-6 } else { 1e-4 };
-                let step = |x: f64| {
-                    let mut d = [0.0; 3];
-                    d[q] = x;
-                    let mut p = planes.clone();
-                    p[j] = planes[j].updated(d[0], d[1], d[2]);
-                    p
-                };
-                residuals(&ctx, &system, &step(h), &mut vp);
-                residuals(&ctx, &system, &step(-h), &mut vm);
-                for i in 0..nobs {
-                    jac[(i, k + 3 * j + q)] = (vp[i] - vm[i]) / (2.0 * h);
-                }
-            }
-        }
+        plane_columns_by_differences(&ctx, &system, &planes, nobs, &mut jac, k);
         let w = 1.0 / (0.05 * 0.05);
         let n = jac.transpose() * &jac * w;
         let v = DVector::from_column_slice(&v0[..nobs]);
@@ -3736,51 +3760,10 @@ mod tests {
     /// observations through the constant parameter of the same name, as the model says).
     #[test]
     fn navigation_random_effects_match_a_dense_solve() {
-        use crate::synthetic::{building_grid, Ground, Scene, SyntheticSurvey};
         use alscal_formats::navnoise::GaussMarkov;
-        use alscal_sensitivity::design::NominalStrip;
-        let mut truth = SystemModel::default();
-        truth.errors[Param::BoresightRoll] = 0.1;
-        truth.errors[Param::RangeBias] = 0.05;
-        let base = NominalStrip {
-            flying_height: 300.0,
-            length: 200.0,
-            pulse_rate: 2000.0,
-            scan_rate: 20.0,
-            ..Default::default()
-        };
-        let s = SyntheticSurvey {
-            strips: vec![
-                NominalStrip { heading: 0.0, ..base },
-                NominalStrip {
-                    heading: 180.0,
-                    cross_offset: 60.0,
-                    ..base
-                },
-            ],
-            scene: Scene {
-                ground: Ground::Plane { ge: 0.02, gn: 0.0 },
-                buildings: building_grid(300.0, 50.0, 2),
-            },
-            truth,
-            range_noise: 0.01,
-            angle_noise: 0.0,
-            attitude_oscillation: (0.5, 0.3),
-            seed: 5,
-        };
-        let d = s.generate();
+        let (survey, set, planes) = dense_check_survey();
         let system = SystemModel::default();
-        let survey = Survey::new(d.trajectory, d.measurements, d.strips, &system).unwrap();
-        let settings = Settings::default();
-        let mut points = Vec::new();
-        let mut set = patches_at(&survey, &system, &[], &settings, 5.0, None, &mut points);
-        set.patches.truncate(20);
-        let planes = initial_planes(&set, &[], &[]);
-        let unknowns = vec![
-            Unknown::single(Param::BoresightRoll),
-            Unknown::single(Param::RangeBias),
-            Unknown::single(Param::BoresightPitch),
-        ];
+        let unknowns = dense_check_unknowns();
         let ctx = Ctx {
             survey: &survey,
             set: &set,
@@ -3844,32 +3827,24 @@ mod tests {
                 jac[(i, k + c * nb + block_of[i])] = col[i];
             }
         }
-        for j in 0..planes.len() {
-            for q in 0..3 {
-                let h = if q < 2 { 1e-6 } else { 1e-4 };
-                let step = |x: f64| {
-                    let mut d = [0.0; 3];
-                    d[q] = x;
-                    let mut p = planes.clone();
-                    p[j] = planes[j].updated(d[0], d[1], d[2]);
-                    p
-                };
-                residuals(&ctx, &system, &step(h), &mut vp);
-                residuals(&ctx, &system, &step(-h), &mut vm);
-                for i in 0..nobs {
-                    jac[(i, k + nu + 3 * j + q)] = (vp[i] - vm[i]) / (2.0 * h);
-                }
-            }
-        }
+        plane_columns_by_differences(&ctx, &system, &planes, nobs, &mut jac, k + nu);
         let w = 1.0 / (0.05 * 0.05);
         let mut nm = jac.transpose() * &jac * w;
         // The prior over each component's block values (σ0 = 1).
         let times: Vec<f64> = keys.iter().map(|(key, _)| cluster_of(*key, tb).1).collect();
         for (c, _) in NAV_PARAMS.iter().enumerate() {
-            let (model, axis) = if c < 3 { (nav.ins.unwrap(), c) } else { (nav.gnss.unwrap(), c - 3) };
+            let (model, axis) = if c < 3 {
+                (nav.ins.unwrap(), c)
+            } else {
+                (nav.gnss.unwrap(), c - 3)
+            };
             let kc = DMatrix::from_fn(nb, nb, |a, b| {
                 model.covariance(axis, times[a] - times[b])
-                    + if a == b { model.white_mean_variance(axis, tb) } else { 0.0 }
+                    + if a == b {
+                        model.white_mean_variance(axis, tb)
+                    } else {
+                        0.0
+                    }
             });
             let pc = kc.try_inverse().unwrap();
             for a in 0..nb {
@@ -3885,13 +3860,21 @@ mod tests {
         for i in 0..k {
             let sigma = ninv[(i, i)].sqrt();
             let dev = (gls.step[i] - x[i]).abs() / sigma;
-            println!("δθ[{i}] {:+.6e} vs {:+.6e} (σ {sigma:.3e}, {dev:.2e} σ)", gls.step[i], x[i]);
+            println!(
+                "δθ[{i}] {:+.6e} vs {:+.6e} (σ {sigma:.3e}, {dev:.2e} σ)",
+                gls.step[i], x[i]
+            );
             // As for the Schur test: the steps far below σ apart (finite differences ~1e-7 relative).
             assert!(dev < 0.01, "δθ[{i}] {} vs {} (σ {sigma})", gls.step[i], x[i]);
             for j in 0..k {
                 let scale = (ninv[(i, i)] * ninv[(j, j)]).sqrt();
                 let rel = (gls.covariance[(i, j)] - ninv[(i, j)]).abs() / scale;
-                assert!(rel < 1e-4, "cov[{i},{j}] {} vs {}", gls.covariance[(i, j)], ninv[(i, j)]);
+                assert!(
+                    rel < 1e-4,
+                    "cov[{i},{j}] {} vs {}",
+                    gls.covariance[(i, j)],
+                    ninv[(i, j)]
+                );
             }
         }
         // The random effects too (the solution's u part), against their own σ.
