@@ -758,6 +758,11 @@ fn navigation_gls(
         }
     }
     let x = unscale(chol.solve(&unscale(l.clone()))); // F⁻¹ L (n × k)
+    let mut e = DMatrix::<f64>::zeros(n, k);
+    for j in 0..k {
+        e[(j, j)] = 1.0;
+    }
+    let theta_inverse = unscale(chol.solve(&unscale(e))).rows(0, k).into_owned();
     let covariance = l.transpose() * &x * (sigma0 * sigma0);
     // The prior's share of the sandwich: σ0⁴ Xᵀ K⁻¹ X (the prior's "observations" have covariance K).
     let mut prior = DMatrix::<f64>::zeros(k, k);
@@ -776,10 +781,11 @@ fn navigation_gls(
         prior,
         components: comps.iter().map(|c| c.0).collect(),
         index,
+        theta_inverse,
     })
 }
 
-/// Most navigation random effects (components × blocks) [`navigation_gls`] solves densely (a
+/// Most navigation random effects (components × blocks) the random-effects step solves densely (a
 /// Cholesky factor of about 6000², 290 MB and some 10 s): 8 minutes of scanning in 0.5 s blocks
 /// with all six components. Longer surveys keep the least-squares estimates with the model's
 /// sandwich σ (said in the warnings).
@@ -806,6 +812,9 @@ struct NavigationGls {
     components: Vec<usize>,
     /// Block key → block index.
     index: HashMap<i64, usize>,
+    /// `(F⁻¹)_θθ`: the system unknowns' block of the joint inverse (its inverse is the normal
+    /// matrix of θ with the random effects eliminated).
+    theta_inverse: DMatrix<f64>,
 }
 
 /// The sandwich covariance of [`navigation_gls`]'s estimates, `Xᵀ (C/(C − 1) Σ_c s_c s_cᵀ) X +
@@ -836,8 +845,8 @@ fn navigation_gls_sandwich(
     let frame = &survey.frame;
     let dtheta = &gls.solution[..k];
     let u = &gls.solution[k..];
-    let xt = gls.x.transpose(); // k × n
-                                // Per cluster: tᶜ = Xᵀ s_c (k), summed over its observations.
+    // Per cluster: tᶜ = Xᵀ s_c (k), summed over its observations (Xᵀ is k × n).
+    let xt = gls.x.transpose();
     let scores = ctx
         .set
         .patches
@@ -2715,9 +2724,20 @@ fn honest_reselection(
     if nc < 2 {
         return None;
     }
+    // With the navigation random effects, the estimates and σ that will be reported are the joint
+    // estimator's: judge with its normal matrix of θ (the random effects eliminated) and its
+    // formal σ; otherwise with least squares' S and the larger of formal and sandwich σ.
+    let reduced: Option<DMatrix<f64>> = match (settings.navigation.as_ref(), settings.random_effects_seconds) {
+        (Some(nav), Some(tb)) => {
+            let lin_re = linearize_clustered(&ctx, &cal.system, unknowns, &cal.planes, cal.sigma_hat, Some(tb));
+            navigation_gls(&lin_re, unknowns, nav, tb, cal.sigma0).and_then(|g| g.theta_inverse.try_inverse())
+        }
+        _ => None,
+    };
+    let s_of = |i: usize, j: usize| reduced.as_ref().map_or(lin.s[i * n + j], |r| r[(i, j)]);
     let solve = |set: &[usize]| -> Option<(DMatrix<f64>, Vec<f64>)> {
         let m = set.len();
-        let s = DMatrix::from_fn(m, m, |i, j| lin.s[set[i] * n + set[j]]);
+        let s = DMatrix::from_fn(m, m, |i, j| s_of(set[i], set[j]));
         let d: Vec<f64> = (0..m).map(|i| s[(i, i)]).collect();
         if d.iter().any(|x| x.is_nan() || *x <= 0.0) {
             return None;
@@ -2737,6 +2757,10 @@ fn honest_reselection(
             ci += v * v.transpose() / ev;
         }
         let inv = DMatrix::from_fn(m, m, |i, j| ci[(i, j)] / (d[i] * d[j]).sqrt());
+        if reduced.is_some() {
+            let sig = (0..m).map(|i| inv[(i, i)].max(0.0).sqrt() * cal.sigma0).collect();
+            return Some((inv, sig));
+        }
         let meat = sandwich_meat(&lin, set, &inv, unknowns, None, settings).total();
         let sandwich = &inv * meat * &inv;
         let sig = (0..m)
@@ -2758,7 +2782,7 @@ fn honest_reselection(
         };
         let m = kept.len();
         (0..m).any(|a| {
-            let shift: f64 = (0..m).map(|b| inv[(a, b)] * lin.s[kept[b] * n + i]).sum::<f64>() * size(i);
+            let shift: f64 = (0..m).map(|b| inv[(a, b)] * s_of(kept[b], i)).sum::<f64>() * size(i);
             shift.abs() > sig[a]
         })
     };
@@ -2792,10 +2816,16 @@ fn honest_reselection(
                 correlation: None,
                 sigma_ratio: ratio,
                 reason: format!(
-                    "too weakly determined with the σ the adjustment reports (cluster-robust, navigation errors \
-                     correlated along the flight): {} would have σ = {:.2} × its typical size (limit {}), and \
-                     leaving it out moves no other estimate by more than its σ",
-                    unknowns[j].name, ratio, settings.max_sigma_ratio
+                    "too weakly determined with the σ the adjustment reports ({}): {} would have σ = {:.2} × its \
+                     typical size (limit {}), and leaving it out moves no other estimate by more than its σ",
+                    if reduced.is_some() {
+                        "the navigation errors estimated as random effects"
+                    } else {
+                        "cluster-robust, navigation errors correlated along the flight"
+                    },
+                    unknowns[j].name,
+                    ratio,
+                    settings.max_sigma_ratio
                 ),
             }),
             None => exclusions.push(alscal_sensitivity::correlation::Exclusion {

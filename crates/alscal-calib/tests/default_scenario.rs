@@ -155,7 +155,7 @@ fn row(o: &Outcome, p: Param) -> &(String, f64, f64, f64, Option<f64>) {
 /// - the strip-to-strip height RMS at the noise level (within 5 % of the true system's).
 ///
 /// NOT met (reported, not loosened; `issue_6_in_full` asserts them and is ignored until they
-/// are): the along-track lever arm within 1 cm (1.10 cm off, σ 0.84 cm: it shares its signature
+/// are): the along-track lever arm within 1 cm (1.05 cm off, σ 0.78 cm: it shares its signature
 /// with the time offset), and a 3σ below the tolerance for it and for the range bias (σ 0.43 cm,
 /// 0.2 cm off), which therefore meet their tolerances on most seeds, not by the design
 /// (docs/calibration.md, the default scenario).
@@ -190,7 +190,7 @@ fn default_scenario_is_calibrated_from_the_strips_and_control() {
 /// Issue 6's first bullet in full: every estimate within 3σ of the truth, every tolerance met.
 /// Fails today (see the test above for what and why); run with `--ignored`.
 #[test]
-#[ignore = "issue 6 not yet met in full on the default scenario: along-track lever arm 1.10 cm off (σ 0.84 cm)"]
+#[ignore = "issue 6 not yet met in full on the default scenario: along-track lever arm 1.05 cm off (σ 0.78 cm)"]
 fn issue_6_in_full() {
     let o = calibrate_default_scenario();
     let mut failures = Vec::new();
