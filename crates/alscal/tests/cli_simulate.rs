@@ -366,8 +366,18 @@ fn navigation_noise_model_is_written_and_a_bad_one_is_refused() {
         let doc: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(cal.join("calibration.json")).unwrap()).unwrap();
         assert_eq!(doc.get("navigation_noise").is_some(), used);
+        // With the model the navigation errors are estimated as random effects (one per 0.5 s
+        // block and modelled component), and each estimate keeps its least-squares σ beside.
+        assert_eq!(doc.get("navigation_effects").is_some(), used);
         if used {
             assert_eq!(doc["navigation_noise"]["ins"]["correlation_time"], 900.0);
+            let fx = &doc["navigation_effects"];
+            assert_eq!(fx["block_seconds"], 0.5);
+            let (blocks, effects) = (fx["blocks"].as_u64().unwrap(), fx["random_effects"].as_u64().unwrap());
+            assert!(blocks >= 2 && effects == 6 * blocks, "{fx}");
+            for e in doc["estimates"].as_array().unwrap() {
+                assert!(e["sigma_least_squares"].as_f64().unwrap() > 0.0, "{e}");
+            }
         }
     }
 }
