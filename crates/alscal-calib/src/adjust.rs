@@ -836,6 +836,45 @@ fn navigation_gls_sandwich(
     cluster_seconds: f64,
 ) -> DMatrix<f64> {
     let k = unknowns.len();
+    let scores = gls_cluster_scores(
+        ctx,
+        system,
+        unknowns,
+        planes,
+        sigma_hat,
+        gls,
+        block_seconds,
+        cluster_seconds,
+    );
+    let c = scores.len() as f64;
+    let mut meat = DMatrix::<f64>::zeros(k, k);
+    for t in scores.values() {
+        for i in 0..k {
+            for j in 0..k {
+                meat[(i, j)] += t[i] * t[j];
+            }
+        }
+    }
+    if c > 1.0 {
+        meat *= c / (c - 1.0);
+    }
+    meat + &gls.prior
+}
+
+/// Per cluster (`cluster_seconds` blocks), `tᶜ = Xᵀ s_c`: the cluster's score over the joint
+/// unknowns at the joint solution, projected by `X = F⁻¹ L` ([`navigation_gls_sandwich`]).
+#[allow(clippy::too_many_arguments)]
+fn gls_cluster_scores(
+    ctx: &Ctx,
+    system: &SystemModel,
+    unknowns: &[Unknown],
+    planes: &[PlaneState],
+    sigma_hat: f64,
+    gls: &NavigationGls,
+    block_seconds: f64,
+    cluster_seconds: f64,
+) -> HashMap<i64, Vec<f64>> {
+    let k = unknowns.len();
     let nc = gls.index.len();
     let ncomp = gls.components.len();
     let cols = columns(unknowns);
@@ -847,8 +886,7 @@ fn navigation_gls_sandwich(
     let u = &gls.solution[k..];
     // Per cluster: tᶜ = Xᵀ s_c (k), summed over its observations (Xᵀ is k × n).
     let xt = gls.x.transpose();
-    let scores = ctx
-        .set
+    ctx.set
         .patches
         .par_iter()
         .zip(planes.par_iter())
@@ -999,20 +1037,7 @@ fn navigation_gls_sandwich(
                 mine.iter_mut().zip(&v).for_each(|(x, y)| *x += y);
             }
             a
-        });
-    let c = scores.len() as f64;
-    let mut meat = DMatrix::<f64>::zeros(k, k);
-    for t in scores.values() {
-        for i in 0..k {
-            for j in 0..k {
-                meat[(i, j)] += t[i] * t[j];
-            }
-        }
-    }
-    if c > 1.0 {
-        meat *= c / (c - 1.0);
-    }
-    meat + &gls.prior
+        })
 }
 
 /// The meat of the sandwich by part: the empirical one within clusters, and each slow navigation
@@ -3680,6 +3705,16 @@ mod tests {
         (survey, set, planes)
     }
 
+    /// The dense checks' linearisation context: σ_p 5 cm, plain least squares.
+    fn dense_check_ctx<'a>(survey: &'a Survey, set: &'a PatchSet) -> Ctx<'a> {
+        Ctx {
+            survey,
+            set,
+            sigma_p: 0.05,
+            robust: Robust::None,
+        }
+    }
+
     /// The unknowns of the dense checks.
     fn dense_check_unknowns() -> Vec<Unknown> {
         vec![
@@ -3727,12 +3762,7 @@ mod tests {
         let (survey, set, planes) = dense_check_survey();
         let system = SystemModel::default();
         let unknowns = dense_check_unknowns();
-        let ctx = Ctx {
-            survey: &survey,
-            set: &set,
-            sigma_p: 0.05,
-            robust: Robust::None,
-        };
+        let ctx = dense_check_ctx(&survey, &set);
         let lin = linearize(&ctx, &system, &unknowns, &planes, 1.0);
         let k = unknowns.len();
         let nobs = set.patches.last().unwrap().end as usize;
@@ -3794,12 +3824,7 @@ mod tests {
         let (survey, set, planes) = dense_check_survey();
         let system = SystemModel::default();
         let unknowns = dense_check_unknowns();
-        let ctx = Ctx {
-            survey: &survey,
-            set: &set,
-            sigma_p: 0.05,
-            robust: Robust::None,
-        };
+        let ctx = dense_check_ctx(&survey, &set);
         let nav = NavigationNoise {
             gnss: Some(GaussMarkov {
                 sigma: [0.02, 0.02, 0.03],
@@ -3862,6 +3887,7 @@ mod tests {
         let mut nm = jac.transpose() * &jac * w;
         // The prior over each component's block values (σ0 = 1).
         let times: Vec<f64> = keys.iter().map(|(key, _)| cluster_of(*key, tb).1).collect();
+        let mut precisions = Vec::new();
         for (c, _) in NAV_PARAMS.iter().enumerate() {
             let (model, axis) = if c < 3 {
                 (nav.ins.unwrap(), c)
@@ -3882,6 +3908,7 @@ mod tests {
                     nm[(k + c * nb + a, k + c * nb + b)] += pc[(a, b)];
                 }
             }
+            precisions.push(pc);
         }
         let v = DVector::from_column_slice(&v0[..nobs]);
         let b = -(jac.transpose() * v) * w;
@@ -3917,6 +3944,74 @@ mod tests {
         }
         println!("random effects: worst {worst:.2e} σ apart");
         assert!(worst < 0.01, "{worst}");
+        // The sandwich's score pass (`gls_cluster_scores`: residuals at the joint solution with the
+        // planes re-fitted, reduced rows over θ and u) against the normal equations: at the joint
+        // solution the data's scores sum to minus the prior's, Σ_c s_c = −[0; K⁻¹ u], so
+        // Σ_c tᶜ = −Xᵀ [0; K⁻¹ u] (σ0 = 1).
+        let scores = gls_cluster_scores(&ctx, &system, &unknowns, &planes, 1.0, &gls, tb, 2.0);
+        assert!(scores.len() >= 4, "{} clusters", scores.len());
+        let mut pu = DVector::<f64>::zeros(k + nu);
+        for (c, pc) in precisions.iter().enumerate() {
+            let u = DVector::from_column_slice(&gls.solution[k + c * nb..k + (c + 1) * nb]);
+            pu.rows_mut(k + c * nb, nb).copy_from(&(pc * u));
+        }
+        let expected = -(gls.x.transpose() * pu);
+        // And each cluster's score on its own, against a dense one: the residuals at the
+        // implementation's joint step with each plane re-fitted from the finite-difference rows,
+        // `r = v + J_θu x + J_p δp`, `δp = −N_pp⁻¹ J_pᵀ W (v + J_θu x)`, and the rows reduced by
+        // the plane, `J̃ = J_θu − J_p N_pp⁻¹ J_pᵀ W J_θu`; `tᶜ = Xᵀ Σ_c w J̃ᵢ rᵢ`. (The sum above
+        // cancels the plane terms; this does not.)
+        let nj = k + nu;
+        let xs = DVector::from_column_slice(&gls.solution);
+        let mut dense: HashMap<i64, DVector<f64>> = HashMap::new();
+        for (j, patch) in set.patches.iter().enumerate() {
+            let rows: Vec<usize> = (patch.start as usize..patch.end as usize).collect();
+            let jp = DMatrix::from_fn(rows.len(), 3, |a, q| jac[(rows[a], k + nu + 3 * j + q)]);
+            let jt = DMatrix::from_fn(rows.len(), nj, |a, c| jac[(rows[a], c)]);
+            let vp = DVector::from_fn(rows.len(), |a, _| v0[rows[a]]);
+            let npp_inv = (jp.transpose() * &jp * w).try_inverse().unwrap();
+            let pre = &jt * &xs + &vp;
+            let dp = -(&npp_inv * (jp.transpose() * &pre * w));
+            let r = pre + &jp * dp;
+            let red = &jt - &jp * (&npp_inv * (jp.transpose() * &jt * w));
+            for (a, &i) in rows.iter().enumerate() {
+                let oi = set.obs[i] as usize;
+                let key = cluster_key(survey.strips[oi], survey.measurements[oi].time, 2.0);
+                let e = dense.entry(key).or_insert_with(|| DVector::zeros(nj));
+                *e += red.row(a).transpose() * (w * r[a]);
+            }
+        }
+        let mut worst_cluster = 0.0f64;
+        for (key, s_c) in &dense {
+            let t_dense = gls.x.transpose() * s_c;
+            let t = &scores[key];
+            for i in 0..k {
+                worst_cluster = worst_cluster.max((t[i] - t_dense[i]).abs() / gls.covariance[(i, i)].sqrt());
+            }
+        }
+        println!("per-cluster scores: worst {worst_cluster:.1e} σ apart from the dense ones");
+        assert_eq!(dense.len(), scores.len());
+        // As for the steps (0.003σ here: finite-difference rows against analytic ones, and the
+        // plane update's second order), 0.01σ; the clusters' terms are 0.3–1.3σ (printed below),
+        // and dropping the plane's re-fit from the residuals or flipping the sign of the coupling
+        // to the other blocks on a plane puts them 20σ and 1.5σ apart (tried by hand).
+        assert!(worst_cluster < 0.01, "{worst_cluster}");
+        for i in 0..k {
+            let sum: f64 = scores.values().map(|t| t[i]).sum();
+            // Xᵀ F = Lᵀ, so an error δ of the solved step moves Σ tᶜ by Lᵀδ: the identity holds to
+            // the solve's precision in units of σ (measured: 1e-5σ). A wrong residual, reduced row
+            // or plane coupling would leave a fraction of the clusters' terms unbalanced, and
+            // those are a good part of σ here (printed): 1e-4σ tells the two apart.
+            let sigma = gls.covariance[(i, i)].sqrt();
+            let scale = scores.values().map(|t| t[i] * t[i]).sum::<f64>().sqrt();
+            println!(
+                "Σ tᶜ[{i}] {sum:+.6e} against {:+.6e}: {:.1e} σ (the clusters' terms: {:.2} σ)",
+                expected[i],
+                (sum - expected[i]).abs() / sigma,
+                scale / sigma
+            );
+            assert!((sum - expected[i]).abs() < 1e-4 * sigma, "{sum} vs {}", expected[i]);
+        }
     }
 
     #[test]

@@ -23,18 +23,8 @@ fn palmer_scan_angle_offset_is_estimated_apart_from_boresight_roll() {
             ..Default::default()
         },
     );
-    let (truth, survey, cal) = common::simulate_and_calibrate(
-        &mut s,
-        &[
-            (Param::BoresightRoll, 0.2),
-            (Param::BoresightPitch, -0.15),
-            (Param::BoresightYaw, 0.25),
-            (Param::ScanAngleOffset, 0.05),
-            (Param::LeverArmScannerY, 0.05),
-            (Param::RangeBias, 0.05),
-        ],
-        "boresight,scan_angle_offset,lever_arm_scanner.y,range_bias",
-    );
+    let (truth, survey, cal) =
+        common::simulate_and_calibrate(&mut s, common::SCAN_AXIS_TRUTH, common::SCAN_AXIS_PARAMS);
     assert!(survey.has_along_track_angles());
     let has = |i: usize, p: Param| cal.estimates[i].members.iter().any(|(n, _)| n == p.name());
     let n = cal.estimates.len();

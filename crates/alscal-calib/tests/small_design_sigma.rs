@@ -9,7 +9,6 @@
 
 mod common;
 
-use alscal_model::prelude::*;
 use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 
 fn deviations(seed: u64) -> Vec<f64> {
@@ -24,18 +23,7 @@ fn deviations(seed: u64) -> Vec<f64> {
             ..Default::default()
         },
     );
-    let (truth, _, cal) = common::simulate_and_calibrate(
-        &mut s,
-        &[
-            (Param::BoresightRoll, 0.2),
-            (Param::BoresightPitch, -0.15),
-            (Param::BoresightYaw, 0.25),
-            (Param::ScanAngleOffset, 0.05),
-            (Param::LeverArmScannerY, 0.05),
-            (Param::RangeBias, 0.05),
-        ],
-        "boresight,scan_angle_offset,lever_arm_scanner.y,range_bias",
-    );
+    let (truth, _, cal) = common::simulate_and_calibrate(&mut s, common::SCAN_AXIS_TRUTH, common::SCAN_AXIS_PARAMS);
     cal.estimates
         .iter()
         .map(|e| (e.estimate - common::truth_of(e, &truth)) / e.sigma)

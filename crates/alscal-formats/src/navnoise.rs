@@ -111,7 +111,16 @@ impl NavigationNoise {
                     format!("{name}.white must be finite and not negative (got {s})"),
                 ));
             }
-            if g.white.iter().any(|s| *s > 0.0) && !(g.white_rate.is_finite() && g.white_rate > 0.0) {
+            if !(g.white_rate.is_finite() && g.white_rate >= 0.0) {
+                return Err(FormatError::invalid(
+                    path,
+                    format!(
+                        "{name}.white_rate must be a rate in Hz, finite and not negative (got {})",
+                        g.white_rate
+                    ),
+                ));
+            }
+            if g.white.iter().any(|s| *s > 0.0) && g.white_rate == 0.0 {
                 return Err(FormatError::invalid(
                     path,
                     format!(
@@ -249,5 +258,11 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("gnss.white_rate"), "{e}");
+        let e = parse_navigation_noise(
+            p,
+            "[ins]\nsigma = [0.1, 0.1, 0.1]\ncorrelation_time = 5\nwhite_rate = -200\n",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("ins.white_rate"), "{e}");
     }
 }

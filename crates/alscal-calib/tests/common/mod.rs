@@ -67,6 +67,22 @@ pub fn small_design(seed: u64, pattern: ScanPattern, noise: NoiseConfig) -> Scen
     s
 }
 
+/// The small designs' errors for the rotation about the scan axis (boresight roll and the
+/// scan-angle offset, with the rest of the boresight, the cross-track lever arm and the range
+/// bias; the other errors zero) and the parameters calibrated (`palmer.rs`,
+/// `small_design_sigma.rs`).
+#[allow(dead_code)]
+pub const SCAN_AXIS_TRUTH: &[(Param, f64)] = &[
+    (Param::BoresightRoll, 0.2),
+    (Param::BoresightPitch, -0.15),
+    (Param::BoresightYaw, 0.25),
+    (Param::ScanAngleOffset, 0.05),
+    (Param::LeverArmScannerY, 0.05),
+    (Param::RangeBias, 0.05),
+];
+#[allow(dead_code)]
+pub const SCAN_AXIS_PARAMS: &str = "boresight,scan_angle_offset,lever_arm_scanner.y,range_bias";
+
 /// Injects `truth` (the other errors zero) into `scenario`, simulates it and calibrates the listed
 /// parameters from the strips alone with the default settings: the truth, the survey and the
 /// calibration.
