@@ -2163,6 +2163,29 @@ fn attach_level_flight_tilt(unknowns: &mut [Unknown], survey: &Survey) -> Option
     (!said.is_empty()).then(|| format!("{}: {why}", said.join(", ")))
 }
 
+/// The covariance, at unit a-priori variance, that the random-effects estimator
+/// ([`navigation_gls`]) would give the unknowns at `system` (equal weights): `None` when it will not
+/// be used (no navigation model, time-varying terms, no block length) or cannot be formed.
+fn random_effects_covariance(
+    ctx: &Ctx,
+    system: &SystemModel,
+    unknowns: &[Unknown],
+    tv: Option<&TvModel>,
+    planes: &[PlaneState],
+    settings: &Settings,
+) -> Option<DMatrix<f64>> {
+    let (Some(nav), None, Some(tb)) = (settings.navigation.as_ref(), tv, settings.random_effects_seconds) else {
+        return None;
+    };
+    // Without robust weights: far from the solution the residuals still hold the systematic errors.
+    let ctx = Ctx {
+        robust: Robust::None,
+        ..*ctx
+    };
+    let lin = linearize_clustered(&ctx, system, unknowns, planes, ctx.sigma_p, Some(tb));
+    navigation_gls(&lin, unknowns, nav, tb, 1.0).map(|g| g.covariance)
+}
+
 /// Checks that the design determines every unknown; merges the level-flight pairs it cannot
 /// separate. Returns the merges made (in words) or the reason it cannot be solved.
 fn check_design(
@@ -2170,6 +2193,7 @@ fn check_design(
     unknowns: &mut Vec<Unknown>,
     tv: Option<&TvModel>,
     settings: &Settings,
+    joint: Option<&DMatrix<f64>>,
 ) -> Result<Option<String>, CalibError> {
     let k = lin.k;
     let (names, typ) = column_info(unknowns, tv);
@@ -2192,14 +2216,18 @@ fn check_design(
             continue;
         }
         let (saa, sbb, sab) = (lin.s[ia * k + ia], lin.s[ib * k + ib], lin.s[ia * k + ib]);
-        let sigs: Vec<f64> = (0..k).map(|i| sol.inverse[(i, i)].max(0.0).sqrt() / typ[i]).collect();
+        // Judged with the covariance of the estimator that will be used: the joint one when the
+        // navigation errors are random effects (there the heading's random effects leave the
+        // constant pair to the roll and pitch motion alone), least squares' otherwise.
+        let cov = joint.unwrap_or(&sol.inverse);
+        let sigs: Vec<f64> = (0..k).map(|i| cov[(i, i)].max(0.0).sqrt() / typ[i]).collect();
         let sig = |i: usize| sigs[i];
         let cos = if saa > 0.0 && sbb > 0.0 {
             sab / (saa * sbb).sqrt()
         } else {
             1.0
         };
-        let (iaa, ibb, iab) = (sol.inverse[(ia, ia)], sol.inverse[(ib, ib)], sol.inverse[(ia, ib)]);
+        let (iaa, ibb, iab) = (cov[(ia, ia)], cov[(ib, ib)], cov[(ia, ib)]);
         let r_est = if iaa > 0.0 && ibb > 0.0 {
             iab / (iaa * ibb).sqrt()
         } else {
@@ -2213,7 +2241,34 @@ fn check_design(
             || sol.null.iter().any(|n| {
                 n.parameters.iter().any(|(m, _)| *m == names[ia]) && n.parameters.iter().any(|(m, _)| *m == names[ib])
             });
-        if weak && cos.abs() > 0.9 {
+        // Is the pair the level-flight identity here? Geometrically the local-level member's column
+        // is the body member's plus the mean tilt's parts along the body x and y partners
+        // ([`attach_level_flight_tilt`]): the design's multiple correlation of the local-level
+        // column with those columns (the 2° pitch trim alone takes the pairwise cosine to 0.91 on
+        // the default scenario).
+        let span: Vec<usize> = {
+            let mut v = vec![ia];
+            if let Some(&(_, _, px, py)) = LEVEL_FLIGHT_TILT.iter().find(|t| t.0 == pa && t.1 == pb) {
+                for q in [px, py] {
+                    if let Some(i) = unknowns.iter().position(|u| u.contains(q)) {
+                        if i != ib && !v.contains(&i) {
+                            v.push(i);
+                        }
+                    }
+                }
+            }
+            v
+        };
+        let fit = {
+            let m = span.len();
+            let sa = DMatrix::from_fn(m, m, |i, j| lin.s[span[i] * k + span[j]]);
+            let sb = nalgebra::DVector::from_fn(m, |i, _| lin.s[span[i] * k + ib]);
+            match sa.cholesky() {
+                Some(c) if sbb > 0.0 => (sb.dot(&c.solve(&sb)) / sbb).clamp(0.0, 1.0).sqrt(),
+                _ => cos.abs(),
+            }
+        };
+        if weak && fit > 0.9 {
             // The combination is the geometric one of MODEL.md section 7, coefficient ±1 (the same
             // rotation about the vertical; the same vertical offset), not the pairwise regression
             // `sab/saa` of the design's columns, which also carries their correlation with the
@@ -2965,7 +3020,8 @@ fn calibrate_with(
             robust: settings.robust,
         };
         let lin = linearize_any(&ctx, system0, &unknowns, tv_model.as_ref(), &planes, sigma_hat, None);
-        match check_design(&lin, &mut unknowns, tv_model.as_ref(), settings)? {
+        let joint = random_effects_covariance(&ctx, system0, &unknowns, tv_model.as_ref(), &planes, settings);
+        match check_design(&lin, &mut unknowns, tv_model.as_ref(), settings, joint.as_ref())? {
             Some(m) => design_merges.push(m),
             None => break,
         }

@@ -5,15 +5,22 @@ use alscal_calib::adjust::{calibrate, Calibration, ControlTarget, Estimate, Sett
 use alscal_calib::{ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern, Scenario};
-use alscal_sim::simulate::{PulseRecord, Simulation};
+use alscal_sim::simulate::{PulseRecord, Simulation, Summary};
 
 /// Simulates `scenario` and returns it with the survey as a user has it: the recorded trajectory,
 /// the measurements, their strips, and the nominal system.
 #[allow(dead_code)]
 pub fn simulate_survey(scenario: &Scenario) -> (Simulation, Survey) {
+    let (sim, survey, _) = simulate_survey_summary(scenario);
+    (sim, survey)
+}
+
+/// [`simulate_survey`] with the simulation's summary (its flight means of the navigation errors).
+#[allow(dead_code)]
+pub fn simulate_survey_summary(scenario: &Scenario) -> (Simulation, Survey, Summary) {
     let sim = Simulation::prepare(scenario).unwrap();
     let mut records: Vec<PulseRecord> = Vec::new();
-    sim.run(&mut records, &mut |_| {}).unwrap();
+    let summary = sim.run(&mut records, &mut |_| {}).unwrap();
     let ms: Vec<Measurement> = records
         .iter()
         .map(|r| Measurement {
@@ -25,7 +32,7 @@ pub fn simulate_survey(scenario: &Scenario) -> (Simulation, Survey) {
         .collect();
     let strips: Vec<u16> = records.iter().map(|r| r.strip).collect();
     let survey = Survey::new(sim.navigation.recorded.clone(), ms, strips, &sim.nominal_system).unwrap();
-    (sim, survey)
+    (sim, survey, summary)
 }
 
 /// Constant errors from `(parameter, value)` pairs, the others zero.
