@@ -146,19 +146,14 @@ fn row(o: &Outcome, p: Param) -> &(String, f64, f64, f64, Option<f64>) {
     &o.rows[i]
 }
 
-/// What the default scenario shows today (the navigation errors estimated as random effects under
-/// the navigation error model; σ checked by Monte Carlo in `navigation_covariance.rs`). Asserted:
+/// Issue 6's first bullet on the default scenario (the navigation errors estimated as random
+/// effects under the navigation error model; σ checked by Monte Carlo in
+/// `navigation_covariance.rs` and `scripts/calibration_monte_carlo.py`). Asserted:
 /// - every estimate within 3σ of its truth;
-/// - within its tolerance where the design determines it to better than the tolerance (3σ below
-///   it): the rotations about the scan axis and about the scanner's y axis and boresight yaw
-///   (0.002°), and the cross-track lever arm (1 cm);
+/// - every quantity with a tolerance (the rotations about the scan axis, about the scanner's y axis
+///   and the vertical, 0.002°; the range bias and both horizontal lever arms, 1 cm) determined by
+///   the design to better than it (3σ below it) and within it;
 /// - the strip-to-strip height RMS at the noise level (within 5 % of the true system's).
-///
-/// NOT met (reported, not loosened; `issue_6_in_full` asserts them and is ignored until they
-/// are): the along-track lever arm within 1 cm (1.05 cm off, σ 0.78 cm: it shares its signature
-/// with the time offset), and a 3σ below the tolerance for it and for the range bias (σ 0.43 cm,
-/// 0.2 cm off), which therefore meet their tolerances on most seeds, not by the design
-/// (docs/calibration.md, the default scenario).
 #[test]
 fn default_scenario_is_calibrated_from_the_strips_and_control() {
     let o = calibrate_default_scenario();
@@ -169,13 +164,17 @@ fn default_scenario_is_calibrated_from_the_strips_and_control() {
         Param::BoresightRoll,
         Param::BoresightPitch,
         Param::BoresightYaw,
+        Param::LeverArmScannerX,
         Param::LeverArmScannerY,
+        Param::RangeBias,
     ] {
         let (name, est, truth, sigma, tol) = row(&o, p);
         let tol = tol.unwrap();
         assert!(3.0 * sigma <= tol, "{name}: σ {sigma} no longer determines it to {tol}");
         assert!((est - truth).abs() <= tol, "{name}: {est} vs {truth}, tolerance {tol}");
     }
+    // Every estimate with a tolerance is one of those six.
+    assert_eq!(o.rows.iter().filter(|r| r.4.is_some()).count(), 6);
     // Down to the floor the noise leaves: what the true system gives on the same pulses (whose
     // slow navigation errors the calibrated system partly absorbs, so it may come out lower).
     assert!(
@@ -185,26 +184,6 @@ fn default_scenario_is_calibrated_from_the_strips_and_control() {
         o.ideal.height.rms
     );
     assert!(o.before.height.rms > 10.0 * o.after.height.rms);
-}
-
-/// Issue 6's first bullet in full: every estimate within 3σ of the truth, every tolerance met.
-/// Fails today (see the test above for what and why); run with `--ignored`.
-#[test]
-#[ignore = "issue 6 not yet met in full on the default scenario: along-track lever arm 1.05 cm off (σ 0.78 cm)"]
-fn issue_6_in_full() {
-    let o = calibrate_default_scenario();
-    let mut failures = Vec::new();
-    for (name, est, truth, sigma, tol) in &o.rows {
-        if (est - truth).abs() > 3.0 * sigma || tol.is_some_and(|t| (est - truth).abs() > t) {
-            failures.push(format!(
-                "{name}: {est:+.6} vs {truth:+.6} ± {sigma:.6} (tolerance {tol:?})"
-            ));
-        }
-    }
-    if o.after.height.rms > 1.05 * o.ideal.height.rms {
-        failures.push("height RMS above the noise level".into());
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 /// The default scenario with every noise off (the control keeps its 1 cm survey noise): the

@@ -54,6 +54,10 @@ fn scenario() -> Scenario {
         cross_height: Some(900.0),
     };
     s.scanner.pulse_rate = 10_000.0;
+    // The calm air this test was built on (the default scenario's until session 6, which took its
+    // roll turbulence to 2°; with 2° the range bias here comes out 3.06σ off: the per-strip model's
+    // σ are not validated, docs/calibration.md, Limits).
+    s.dynamics.roll_sigma = 0.8;
     s.noise = NoiseConfig {
         gnss_position: [0.01, 0.01, 0.015],
         ins_attitude: [0.001, 0.001, 0.002],

@@ -543,20 +543,20 @@ mod tests {
         let scene = flat_scene(100.0);
         let s = Scenario::default();
         let strips = plan(&s, &scene).unwrap();
-        // Swath at 500 m with 60°: 577.4 m; 50 % overlap: 288.7 m spacing; 550 m → 3 strips,
-        // flown again at 1400 m (the extra altitude) on the same lines.
+        // Swath at 300 m with 60°: 346.4 m; 50 % overlap: 173.2 m spacing; 550 m → ⌈3.18⌉ + 1 = 5
+        // strips, flown again at 1400 m (the extra altitude) on the same lines.
         let parallel: Vec<_> = strips.iter().filter(|s| !s.cross).collect();
-        assert_eq!(parallel.len(), 6);
+        assert_eq!(parallel.len(), 10);
         let spacing = parallel[1].start[0] - parallel[0].start[0];
         assert!(
-            (spacing - 2.0 * 500.0 * 30f64.to_radians().tan() * 0.5).abs() < 1e-9,
+            (spacing - 2.0 * 300.0 * 30f64.to_radians().tan() * 0.5).abs() < 1e-9,
             "{spacing}"
         );
         for (i, p) in parallel.iter().enumerate() {
             assert!((p.length() - 900.0).abs() < 1e-9);
-            assert_eq!(p.direction()[1].signum(), if i % 3 % 2 == 0 { 1.0 } else { -1.0 });
+            assert_eq!(p.direction()[1].signum(), if i % 5 % 2 == 0 { 1.0 } else { -1.0 });
             // Above ground: the flat terrain is at 100 m.
-            let agl = if i < 3 { 500.0 } else { 1400.0 };
+            let agl = if i < 5 { 300.0 } else { 1400.0 };
             assert!((p.height - 100.0 - agl).abs() < 1e-9);
         }
         // Two cross strips, one each way, at 900 m above ground.
@@ -565,7 +565,7 @@ mod tests {
         assert!(cross[0].direction()[0] > 0.999 && cross[1].direction()[0] < -0.999);
         assert!(cross.iter().all(|c| (c.height - 1000.0).abs() < 1e-9));
         let ids: Vec<u16> = strips.iter().map(|s| s.id).collect();
-        assert_eq!(ids, (1..=8).collect::<Vec<u16>>());
+        assert_eq!(ids, (1..=12).collect::<Vec<u16>>());
     }
 
     #[test]
@@ -588,13 +588,13 @@ mod tests {
         let strips = plan(&s, &scene).unwrap();
         assert_eq!(strips.len(), 2);
         assert_eq!(strips[0].height, 1200.0);
-        assert_eq!(strips[1].height, 500.0);
+        assert_eq!(strips[1].height, 300.0);
         let mut s = Scenario::default();
         s.flight.altitudes = vec![900.0];
         s.flight.area.cross_strips = 0;
         let strips = plan(&s, &scene).unwrap();
-        assert_eq!(strips.len(), 6);
-        assert!((strips[3].height - 1000.0).abs() < 1e-9);
+        assert_eq!(strips.len(), 10);
+        assert!((strips[5].height - 1000.0).abs() < 1e-9);
     }
 
     #[test]

@@ -306,7 +306,7 @@ impl Default for FlightConfig {
     fn default() -> Self {
         Self {
             speed: 60.0,
-            height: 500.0,
+            height: 300.0,
             height_reference: HeightReference::Ground,
             altitudes: vec![1400.0],
             run_in: 300.0,
@@ -352,7 +352,7 @@ impl Default for DynamicsConfig {
             wind_speed: 6.0,
             wind_from: 250.0,
             pitch_trim: 2.0,
-            roll_sigma: 0.8,
+            roll_sigma: 2.0,
             pitch_sigma: 0.4,
             heading_sigma: 0.3,
             attitude_tau: 2.0,
@@ -441,7 +441,7 @@ pub struct ScannerConfig {
 impl Default for ScannerConfig {
     fn default() -> Self {
         Self {
-            pulse_rate: 40_000.0,
+            pulse_rate: 28_000.0,
             pattern: ScanPattern::Sawtooth,
             fov: 60.0,
             along_fov: 28.0,

@@ -47,7 +47,7 @@ fn default_scenario_is_worth_calibrating() {
     assert!(cross[0].strip.direction()[0] * cross[1].strip.direction()[0] < 0.0);
     assert!((cross[0].strip.height - parallel[0].strip.height).abs() > 100.0);
     // Neighbouring parallel strips overlap: spacing below the swath.
-    let swath = 2.0 * 500.0 * 30f64.to_radians().tan();
+    let swath = 2.0 * 300.0 * 30f64.to_radians().tan();
     let spacing = (parallel[1].strip.start[0] - parallel[0].strip.start[0]).abs();
     assert!(spacing < swath * 0.9, "{spacing} {swath}");
     // 1 to 5 million pulses.

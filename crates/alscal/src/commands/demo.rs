@@ -1,8 +1,8 @@
 //! `alscal demo`: the whole chain on the built-in default scenario (issue 6, item 7), or on another
 //! scenario and seed (`--scenario`, `--seed`).
 //!
-//! 1. **simulate** the simulator's default scenario (three strips each way at 500 m and 1400 m and
-//!    two cross strips at 900 m over hills with 100 buildings, every error of MODEL.md section 4 at
+//! 1. **simulate** the simulator's default scenario (five strips, both ways, at 300 m and again at
+//!    1400 m, and two cross strips at 900 m over hills with 100 buildings, every error of MODEL.md section 4 at
 //!    issue 6's sizes, PPK-like navigation noise and scanner noise) into `DIR/simulation/`, with
 //!    the nominal system file beside the truth;
 //! 2. **sensitivity**: which errors matter over this survey and which the design determines

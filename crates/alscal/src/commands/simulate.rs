@@ -15,9 +15,9 @@ use std::time::Instant;
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     /// Scenario file (TOML, docs/simulator.md); every key has a default, unknown keys are errors.
-    /// Without it, the built-in default scenario (three strips each way at 500 m and at 1400 m above
-    /// ground and two cross strips at 900 m, over generated hills with 100 buildings, about 4.7
-    /// million pulses, with surveyed control and PPK-like navigation noise).
+    /// Without it, the built-in default scenario (five strips, both ways, at 300 m and again at
+    /// 1400 m above ground, and two cross strips at 900 m, over generated hills with 100 buildings,
+    /// about 4.9 million pulses, with surveyed control and PPK-like navigation noise).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// Output directory (created if missing; files in it are replaced).
