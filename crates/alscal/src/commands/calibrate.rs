@@ -442,8 +442,13 @@ pub fn print_summary(cal: &Calibration, before: &Discrepancies, after: &Discrepa
     );
     if after.control_summary.count > 0 {
         println!(
-            "control residuals RMS {:.4} m before, {:.4} m after",
-            before.control_summary.rms, after.control_summary.rms
+            "control residuals RMS {:.4} m before, {:.4} m after; median |dz| {:.4} m before, {:.4} m after \
+             ({} target-strip residuals)",
+            before.control_summary.rms,
+            after.control_summary.rms,
+            before.control_summary.median_abs,
+            after.control_summary.median_abs,
+            after.control_summary.count
         );
     }
     println!("report: {}", output.join("report.html").display());

@@ -339,10 +339,14 @@ pub fn run(a: DemoArgs) -> Result<()> {
     );
     if after.control_summary.count > 0 {
         println!(
-            "   control residuals RMS: {:.4} m before, {:.4} m after, {:.4} m with the true system ({} targets)",
+            "   control residuals RMS: {:.4} m before, {:.4} m after, {:.4} m with the true system; median |dz| \
+             {:.4}, {:.4}, {:.4} m ({} target-strip residuals)",
             before.control_summary.rms,
             after.control_summary.rms,
             ideal.control_summary.rms,
+            before.control_summary.median_abs,
+            after.control_summary.median_abs,
+            ideal.control_summary.median_abs,
             after.control_summary.count
         );
     }
