@@ -1,15 +1,15 @@
 //! The level-flight identity of boresight yaw and the INS heading error (MODEL.md section 7) under
 //! stronger roll motion, with the navigation errors as random effects (docs/calibration.md,
-//! "Parameters that are one in level flight").
+//! "Parameters: which, and merged").
 //!
-//! With roll turbulence of 2° and strips at 300 m the design's columns of the two rotations are
-//! no longer parallel (their cosine drops below 0.9), and least squares, which ignores the slow
-//! heading error, sees them as separable. The random-effects estimator that will be used cannot
-//! tell a constant heading error from the flight mean of the slow one: there the pair's
-//! separate σ are some 0.0015° each, correlated beyond 0.95, and only their sum is determined. The
-//! check must merge the pair and report the sum, as on a level flight, and its σ must be honest.
-//! The survey comes from alscal-sim (an independent implementation of the survey, with the default
-//! scenario's slow GNSS/INS errors).
+//! With roll turbulence of 2° and strips at 300 m the pairwise cosine of the two rotations' design
+//! columns drops below 0.9 (0.87 on the default scenario), and least squares, which ignores the
+//! slow heading error, may see them as separable. The random-effects estimator that will be used
+//! cannot tell a constant heading error from the flight mean of the slow one: on the default
+//! scenario the pair's separate σ are some 0.0015° each, correlated −0.975, and only their sum is
+//! determined. The check must merge the pair and report the sum, as on a level flight, within 3σ
+//! of its truth. The survey comes from alscal-sim (an independent implementation of the survey,
+//! with the default scenario's slow GNSS/INS errors).
 
 mod common;
 
