@@ -67,15 +67,7 @@ fn yaw_and_the_heading_error_are_merged_when_the_random_effects_cannot_separate_
         .expect("the merged rotation about the vertical");
     // Its truth: the constant errors plus the flight mean of the slow heading error (a calibration
     // cannot tell them apart), with the merged members' coefficients.
-    let mean = summary.navigation_error_mean.ins_attitude[2];
-    let truth: f64 = yaw
-        .members
-        .iter()
-        .map(|(m, c)| {
-            let p = Param::from_name(m).unwrap();
-            c * (sim.truth_system.errors[p] + if p == Param::InsAttitudeD { mean } else { 0.0 })
-        })
-        .sum();
+    let truth = common::truth_with_flight_mean(yaw, &sim.truth_system.errors, &summary);
     let dev = (yaw.estimate - truth) / yaw.sigma;
     // 3σ: the test of every estimate in issue 6. The σ itself: below a third of the 0.002° tolerance
     // (unmerged, each of the pair has σ near 0.0015°, so this also says the sum is what is reported).

@@ -122,6 +122,31 @@ pub fn truth_of(e: &Estimate, truth: &ErrorParams) -> f64 {
         .sum()
 }
 
+/// The true value of an estimate as a calibration can know it: its members' combination of
+/// `truth`, with the flight mean of the slow navigation errors added to the `ins_attitude` and
+/// `gnss_bias_ned` members (a calibration cannot tell a constant error from the flight mean of a
+/// slow one).
+#[allow(dead_code)]
+pub fn truth_with_flight_mean(e: &Estimate, truth: &ErrorParams, summary: &Summary) -> f64 {
+    let m = &summary.navigation_error_mean;
+    e.members
+        .iter()
+        .map(|(name, c)| {
+            let p = Param::from_name(name).unwrap();
+            let varying = match p {
+                Param::InsAttitudeN | Param::InsAttitudeE | Param::InsAttitudeD => {
+                    m.ins_attitude[p.index() - Param::InsAttitudeN.index()]
+                }
+                Param::GnssBiasN | Param::GnssBiasE | Param::GnssBiasD => {
+                    m.gnss_bias_ned[p.index() - Param::GnssBiasN.index()]
+                }
+                _ => 0.0,
+            };
+            c * (truth[p] + varying)
+        })
+        .sum()
+}
+
 /// The simulation's surveyed control as a user gets it: written to control.csv (its UTM zone) and
 /// read back by the calibrate command's reader.
 #[allow(dead_code)]
