@@ -735,17 +735,6 @@ fn navigation_gls(
             0.0
         }
     });
-    // The normal matrix of θ with the random effects eliminated, `S − H (S_uu + K⁻¹)⁻¹ Hᵀ`: the
-    // Schur complement of the scaled u block, unscaled. (Inverting `(F⁻¹)_θθ` instead loses
-    // every digit when the design leaves a direction weak: mixed units, a condition number of
-    // 1e20 unscaled; it gave negative diagonals on a survey without control.)
-    let theta_reduced = {
-        let fuu = fs.view((k, k), (nu, nu)).into_owned();
-        let fut = fs.view((k, 0), (nu, k)).into_owned();
-        let x = fuu.cholesky()?.solve(&fut);
-        let red = fs.view((0, 0), (k, k)) - fut.transpose() * x;
-        DMatrix::from_fn(k, k, |i, j| red[(i, j)] * d[i] * d[j])
-    };
     let chol = fs.cholesky()?;
     let unscale = |mut m: DMatrix<f64>| {
         for (i, di) in d.iter().enumerate() {
@@ -769,6 +758,11 @@ fn navigation_gls(
         }
     }
     let x = unscale(chol.solve(&unscale(l.clone()))); // F⁻¹ L (n × k)
+    let mut e = DMatrix::<f64>::zeros(n, k);
+    for j in 0..k {
+        e[(j, j)] = 1.0;
+    }
+    let theta_inverse = unscale(chol.solve(&unscale(e))).rows(0, k).into_owned();
     let covariance = l.transpose() * &x * (sigma0 * sigma0);
     // The prior's share of the sandwich: σ0⁴ Xᵀ K⁻¹ X (the prior's "observations" have covariance K).
     let mut prior = DMatrix::<f64>::zeros(k, k);
@@ -787,7 +781,7 @@ fn navigation_gls(
         prior,
         components: comps.iter().map(|c| c.0).collect(),
         index,
-        theta_reduced,
+        theta_inverse,
     })
 }
 
@@ -818,9 +812,9 @@ struct NavigationGls {
     components: Vec<usize>,
     /// Block key → block index.
     index: HashMap<i64, usize>,
-    /// The normal matrix of θ with the random effects eliminated (the inverse of `(F⁻¹)_θθ`,
-    /// computed as a Schur complement).
-    theta_reduced: DMatrix<f64>,
+    /// `(F⁻¹)_θθ`: the system unknowns' block of the joint inverse (its inverse is the normal
+    /// matrix of θ with the random effects eliminated).
+    theta_inverse: DMatrix<f64>,
 }
 
 /// The sandwich covariance of [`navigation_gls`]'s estimates, `Xᵀ (C/(C − 1) Σ_c s_c s_cᵀ) X +
@@ -2815,8 +2809,17 @@ fn honest_reselection(
     // formal σ; otherwise with least squares' S and the larger of formal and sandwich σ.
     let reduced: Option<DMatrix<f64>> = match (settings.navigation.as_ref(), settings.random_effects_seconds) {
         (Some(nav), Some(tb)) => {
+            // Equal weights, without the robust cut: `cal.system` is the random-effects solution,
+            // `cal.planes` the least-squares one, and on a design with a weak direction the step
+            // between them moves whole strips past Tukey's cut (weight zero, no information left:
+            // negative variances on strips without control, and a choice that collapsed to one
+            // unknown).
+            let ctx = Ctx {
+                robust: Robust::None,
+                ..ctx
+            };
             let lin_re = linearize_clustered(&ctx, &cal.system, unknowns, &cal.planes, cal.sigma_hat, Some(tb));
-            navigation_gls(&lin_re, unknowns, nav, tb, cal.sigma0).map(|g| g.theta_reduced)
+            navigation_gls(&lin_re, unknowns, nav, tb, cal.sigma0).and_then(|g| g.theta_inverse.try_inverse())
         }
         _ => None,
     };
@@ -3993,21 +3996,6 @@ mod tests {
                     "cov[{i},{j}] {} vs {}",
                     gls.covariance[(i, j)],
                     ninv[(i, j)]
-                );
-            }
-        }
-        // The normal matrix of θ with the random effects and planes eliminated (what the auto
-        // choice's re-selection judges with): the inverse of the dense inverse's θ block.
-        let dense_reduced = ninv.view((0, 0), (k, k)).into_owned().try_inverse().expect("θ block");
-        for i in 0..k {
-            for j in 0..k {
-                let scale = (dense_reduced[(i, i)] * dense_reduced[(j, j)]).sqrt();
-                let rel = (gls.theta_reduced[(i, j)] - dense_reduced[(i, j)]).abs() / scale;
-                assert!(
-                    rel < 1e-4,
-                    "reduced[{i},{j}] {} vs {}",
-                    gls.theta_reduced[(i, j)],
-                    dense_reduced[(i, j)]
                 );
             }
         }

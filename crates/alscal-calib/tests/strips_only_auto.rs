@@ -2,14 +2,15 @@
 //! the default scenario's plan at 10 kHz, seed 2, simulated by alscal-sim (an independent
 //! implementation of the survey).
 //!
-//! Without control the vertical offset is weak, and the random-effects normal matrix of the
-//! system unknowns has a condition number near 1e20 in its mixed units. The re-selection took it
-//! as the inverse of `(F⁻¹)_θθ`; that inverse had negative diagonals and correlations above 1
-//! here. Every candidate after the first then looked "not determined", and the calibration kept
-//! the rotation about the scan axis alone: it did not converge, and boresight pitch and yaw, the
-//! lever arms and the range bias were not estimated (height RMS 0.26 m against 0.03 m). It is now
-//! the Schur complement of the scaled random-effects block (docs/calibration.md, *Navigation errors
-//! as random effects*).
+//! The auto choice's re-selection judges with the random-effects normal matrix at the solution.
+//! It linearised there with Tukey's weights, at residuals between the random-effects system and
+//! the least-squares planes. Without control the vertical offset is weak and that step is large,
+//! so many observations fell past the cut (weight zero). The matrix then had negative variances, every
+//! candidate after the first looked "not determined", and the calibration kept the rotation about
+//! the scan axis alone: it did not converge, and boresight pitch and yaw, the lever arms and the
+//! range bias were not estimated (height RMS 0.26 m against 0.03 m). Which way it went changed from
+//! run to run with the order of the parallel sums. It now linearises with equal weights
+//! (docs/calibration.md, *Parameters: which, and merged*).
 
 mod common;
 
