@@ -65,15 +65,7 @@ fn tolerance(members: &[(String, f64)]) -> Option<f64> {
 
 fn effective_truth(sim: &Simulation, summary: &Summary, name: &str) -> f64 {
     let p = Param::from_name(name).unwrap();
-    let m = &summary.navigation_error_mean;
-    let varying = match p {
-        Param::InsAttitudeN | Param::InsAttitudeE | Param::InsAttitudeD => {
-            m.ins_attitude[p.index() - Param::InsAttitudeN.index()]
-        }
-        Param::GnssBiasN | Param::GnssBiasE | Param::GnssBiasD => m.gnss_bias_ned[p.index() - Param::GnssBiasN.index()],
-        _ => 0.0,
-    };
-    sim.truth_system.errors[p] + varying
+    sim.truth_system.errors[p] + summary.navigation_error_mean.of(p)
 }
 
 fn calibrate_default_scenario() -> Outcome {

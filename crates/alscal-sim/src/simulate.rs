@@ -183,6 +183,21 @@ pub struct NavigationErrorMean {
 }
 
 impl NavigationErrorMean {
+    /// The flight mean of `p`'s time-varying part, in `p`'s unit: zero for a parameter the
+    /// navigation errors do not move. `truth.toml`'s value plus it is the constant error the flight
+    /// had.
+    pub fn of(&self, p: alscal_model::params::Param) -> f64 {
+        use alscal_model::params::Param;
+        match p {
+            Param::InsAttitudeN | Param::InsAttitudeE | Param::InsAttitudeD => {
+                self.ins_attitude[p.index() - Param::InsAttitudeN.index()]
+            }
+            Param::GnssBiasN | Param::GnssBiasE | Param::GnssBiasD => {
+                self.gnss_bias_ned[p.index() - Param::GnssBiasN.index()]
+            }
+            _ => 0.0,
+        }
+    }
     /// The means over the samples of `varying` inside the strips' scanning windows.
     pub fn over_strips(varying: &[crate::navigation::VaryingErrors], strips: &[crate::flight::StripTiming]) -> Self {
         let mut m = Self::default();
@@ -684,4 +699,27 @@ fn perturb_within_cone(d: &Vector3<f64>, half: f64, rng: &mut impl Rng) -> Vecto
     let r = half * rng.random::<f64>().sqrt();
     let phi = core::f64::consts::TAU * rng.random::<f64>();
     (d + (e1 * phi.cos() + e2 * phi.sin()) * r.tan()).normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::NavigationErrorMean;
+    use alscal_model::params::Param;
+
+    #[test]
+    fn navigation_error_mean_of_a_parameter_is_its_own_component() {
+        let m = NavigationErrorMean {
+            ins_attitude: [1.0, 2.0, 3.0],
+            gnss_bias_ned: [4.0, 5.0, 6.0],
+        };
+        assert_eq!(m.of(Param::InsAttitudeN), 1.0);
+        assert_eq!(m.of(Param::InsAttitudeE), 2.0);
+        assert_eq!(m.of(Param::InsAttitudeD), 3.0);
+        assert_eq!(m.of(Param::GnssBiasN), 4.0);
+        assert_eq!(m.of(Param::GnssBiasE), 5.0);
+        assert_eq!(m.of(Param::GnssBiasD), 6.0);
+        // Not moved by the navigation errors.
+        assert_eq!(m.of(Param::BoresightYaw), 0.0);
+        assert_eq!(m.of(Param::LeverArmScannerZ), 0.0);
+    }
 }

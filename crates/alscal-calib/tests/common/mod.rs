@@ -128,21 +128,11 @@ pub fn truth_of(e: &Estimate, truth: &ErrorParams) -> f64 {
 /// slow one).
 #[allow(dead_code)]
 pub fn truth_with_flight_mean(e: &Estimate, truth: &ErrorParams, summary: &Summary) -> f64 {
-    let m = &summary.navigation_error_mean;
     e.members
         .iter()
         .map(|(name, c)| {
             let p = Param::from_name(name).unwrap();
-            let varying = match p {
-                Param::InsAttitudeN | Param::InsAttitudeE | Param::InsAttitudeD => {
-                    m.ins_attitude[p.index() - Param::InsAttitudeN.index()]
-                }
-                Param::GnssBiasN | Param::GnssBiasE | Param::GnssBiasD => {
-                    m.gnss_bias_ned[p.index() - Param::GnssBiasN.index()]
-                }
-                _ => 0.0,
-            };
-            c * (truth[p] + varying)
+            c * (truth[p] + summary.navigation_error_mean.of(p))
         })
         .sum()
 }

@@ -170,17 +170,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
     );
     let truth_of = |name: &str| -> f64 {
         let Some(p) = Param::from_name(name) else { return 0.0 };
-        let mean = &summary.navigation_error_mean;
-        let varying = match p {
-            Param::InsAttitudeN | Param::InsAttitudeE | Param::InsAttitudeD => {
-                mean.ins_attitude[p.index() - Param::InsAttitudeN.index()]
-            }
-            Param::GnssBiasN | Param::GnssBiasE | Param::GnssBiasD => {
-                mean.gnss_bias_ned[p.index() - Param::GnssBiasN.index()]
-            }
-            _ => 0.0,
-        };
-        sim.truth_system.errors[p] + varying
+        sim.truth_system.errors[p] + summary.navigation_error_mean.of(p)
     };
     let mut failed = Vec::new();
     let mut undetermined = Vec::new();
