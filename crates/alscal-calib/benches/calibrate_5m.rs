@@ -4,9 +4,9 @@
 //!
 //! `cargo bench -p alscal-calib --bench calibrate_5m` (set `ALSCAL_BENCH_PULSES` to change the size).
 
-use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::stats::discrepancies;
 use alscal_calib::synthetic::{building_grid, Ground, Scene, SyntheticSurvey};
+use alscal_calib::{calibrate, Settings};
 use alscal_calib::{ParamChoice, Survey};
 use alscal_formats::measurements::{Columns, MeasurementReader, MeasurementRecord, MeasurementWriter};
 use alscal_formats::system::write_system;
@@ -106,13 +106,14 @@ fn main() {
         &survey,
         &system,
         &ParamChoice::parse(params).unwrap(),
+        None,
         &[],
         &Settings::default(),
     )
     .unwrap();
     let t_cal = t0.elapsed().as_secs_f64() - t_read;
-    let before = discrepancies(&survey, &system, &cal.patch_set, &[]);
-    let after = discrepancies(&survey, &cal.system, &cal.patch_set, &[]);
+    let before = discrepancies(&survey, &system, None, &cal.patch_set, &[]);
+    let after = discrepancies(&survey, &cal.system, None, &cal.patch_set, &[]);
     let doc = alscal_calib::report::CalibrationDocument {
         tool: "bench",
         params: params.into(),

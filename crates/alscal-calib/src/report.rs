@@ -1,6 +1,6 @@
 //! `calibration.json` and the self-contained HTML report (inline SVG, no scripts, no network).
 
-use crate::adjust::{Calibration, TimeVaryingResult};
+use crate::result::{Calibration, TimeVaryingResult};
 use crate::stats::{Discrepancies, MapPoint};
 use serde::Serialize;
 use std::fmt::Write;

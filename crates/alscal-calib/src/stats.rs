@@ -9,8 +9,8 @@
 //! determined), its up part the pair's height offset. The within-strip RMS of `A` about its own
 //! plane (dof-corrected) is the **noise level** that a perfect calibration reaches.
 
-use crate::adjust::ControlTarget;
-use crate::patches::{fit_plane, PatchSet};
+use crate::observations::control::ControlTarget;
+use crate::observations::patches::{fit_plane, Patch, PatchSet};
 use crate::survey::Survey;
 use crate::timevarying::TvModel;
 use alscal_model::georef::Georeferencer;
@@ -133,21 +133,12 @@ struct PatchOut {
     control: Vec<ControlResidual>,
 }
 
-/// The discrepancies of `system` on the pulses of `set`.
+/// The discrepancies of `system` on the pulses of `set`, with the per-strip trajectory corrections
+/// of `corrections` applied when given.
 pub fn discrepancies(
     survey: &Survey,
     system: &SystemModel,
-    set: &PatchSet,
-    controls: &[ControlTarget],
-) -> Discrepancies {
-    discrepancies_tv(survey, system, None, set, controls)
-}
-
-/// As [`discrepancies`], with the per-strip trajectory corrections of `tv` applied.
-pub fn discrepancies_tv(
-    survey: &Survey,
-    system: &SystemModel,
-    tv: Option<&TvModel>,
+    corrections: Option<&TvModel>,
     set: &PatchSet,
     controls: &[ControlTarget],
 ) -> Discrepancies {
@@ -155,85 +146,7 @@ pub fn discrepancies_tv(
     let outs: Vec<PatchOut> = set
         .patches
         .par_iter()
-        .map(|p| {
-            let mut hint = 0;
-            let obs = &set.obs[p.start as usize..p.end as usize];
-            let pts: Vec<(u16, Vector3<f64>)> = obs
-                .iter()
-                .map(|&i| {
-                    (
-                        survey.strips[i as usize],
-                        survey.point_tv(&geo, tv, i as usize, &mut hint),
-                    )
-                })
-                .collect();
-            let mut out = PatchOut {
-                heights: Vec::new(),
-                distances: Vec::new(),
-                noise: None,
-                flat_mean: None,
-                pair_means: Vec::new(),
-                control: Vec::new(),
-            };
-            let mut by_strip: BTreeMap<u16, Vec<Vector3<f64>>> = BTreeMap::new();
-            for (s, x) in &pts {
-                by_strip.entry(*s).or_default().push(*x);
-            }
-            if let Some(ci) = p.control {
-                let c = &controls[ci as usize];
-                for (s, xs) in &by_strip {
-                    if let Some(f) = fit_plane(xs.iter().copied()) {
-                        if f.normal.z > 0.1 {
-                            let dz = f.normal.dot(&(f.centre - c.position)) / f.normal.z;
-                            out.control.push(ControlResidual {
-                                id: c.id.clone(),
-                                strip: *s,
-                                dz,
-                            });
-                        }
-                    }
-                }
-                return out;
-            }
-            let Some(a_pts) = by_strip.get(&p.seed_strip) else {
-                return out;
-            };
-            let Some(fa) = fit_plane(a_pts.iter().copied()) else {
-                return out;
-            };
-            let flat = fa.normal.z >= FLAT_COS;
-            if flat {
-                out.noise = Some(fa.rms());
-            }
-            let mut flat_sum = 0.0;
-            let mut flat_n = 0usize;
-            for (s, xs) in &by_strip {
-                if *s == p.seed_strip {
-                    continue;
-                }
-                let mut sum = 0.0;
-                for x in xs {
-                    let d = fa.normal.dot(&(x - fa.centre));
-                    out.distances.push(d);
-                    sum += d;
-                    if flat {
-                        out.heights.push(d / fa.normal.z);
-                        flat_sum += d / fa.normal.z;
-                        flat_n += 1;
-                    }
-                }
-                out.pair_means
-                    .push((p.seed_strip, *s, fa.normal, sum / xs.len() as f64));
-            }
-            if flat && flat_n > 0 {
-                out.flat_mean = Some(MapPoint {
-                    east: fa.centre.x,
-                    north: fa.centre.y,
-                    dz: flat_sum / flat_n as f64,
-                });
-            }
-            out
-        })
+        .map(|p| patch_discrepancies(survey, &geo, corrections, set, p, controls))
         .collect();
     let mut heights = Vec::new();
     let mut distances = Vec::new();
@@ -307,4 +220,94 @@ pub fn discrepancies_tv(
         map,
         sample,
     }
+}
+
+/// One patch's discrepancies: for a control target, each strip's height residual; otherwise the
+/// other strips' distances to the seed strip's plane, the seed strip's noise, the flat patch's mean
+/// height difference and each strip pair's mean distance.
+fn patch_discrepancies(
+    survey: &Survey,
+    geo: &Georeferencer,
+    corrections: Option<&TvModel>,
+    set: &PatchSet,
+    p: &Patch,
+    controls: &[ControlTarget],
+) -> PatchOut {
+    let mut hint = 0;
+    let obs = &set.obs[p.start as usize..p.end as usize];
+    let pts: Vec<(u16, Vector3<f64>)> = obs
+        .iter()
+        .map(|&i| {
+            (
+                survey.strips[i as usize],
+                survey.point(geo, corrections, i as usize, &mut hint),
+            )
+        })
+        .collect();
+    let mut out = PatchOut {
+        heights: Vec::new(),
+        distances: Vec::new(),
+        noise: None,
+        flat_mean: None,
+        pair_means: Vec::new(),
+        control: Vec::new(),
+    };
+    let mut by_strip: BTreeMap<u16, Vec<Vector3<f64>>> = BTreeMap::new();
+    for (s, x) in &pts {
+        by_strip.entry(*s).or_default().push(*x);
+    }
+    if let Some(ci) = p.control {
+        let c = &controls[ci as usize];
+        for (s, xs) in &by_strip {
+            if let Some(f) = fit_plane(xs.iter().copied()) {
+                if f.normal.z > 0.1 {
+                    let dz = f.normal.dot(&(f.centre - c.position)) / f.normal.z;
+                    out.control.push(ControlResidual {
+                        id: c.id.clone(),
+                        strip: *s,
+                        dz,
+                    });
+                }
+            }
+        }
+        return out;
+    }
+    let Some(a_pts) = by_strip.get(&p.seed_strip) else {
+        return out;
+    };
+    let Some(fa) = fit_plane(a_pts.iter().copied()) else {
+        return out;
+    };
+    let flat = fa.normal.z >= FLAT_COS;
+    if flat {
+        out.noise = Some(fa.rms());
+    }
+    let mut flat_sum = 0.0;
+    let mut flat_n = 0usize;
+    for (s, xs) in &by_strip {
+        if *s == p.seed_strip {
+            continue;
+        }
+        let mut sum = 0.0;
+        for x in xs {
+            let d = fa.normal.dot(&(x - fa.centre));
+            out.distances.push(d);
+            sum += d;
+            if flat {
+                out.heights.push(d / fa.normal.z);
+                flat_sum += d / fa.normal.z;
+                flat_n += 1;
+            }
+        }
+        out.pair_means
+            .push((p.seed_strip, *s, fa.normal, sum / xs.len() as f64));
+    }
+    if flat && flat_n > 0 {
+        out.flat_mean = Some(MapPoint {
+            east: fa.centre.x,
+            north: fa.centre.y,
+            dz: flat_sum / flat_n as f64,
+        });
+    }
+    out
 }

@@ -152,67 +152,45 @@ impl Survey {
         (0..65536u32).filter(|s| seen[*s as usize]).map(|s| s as u16).collect()
     }
 
-    /// Georeferences every measurement with `system` into the local frame, in parallel, into `out`
-    /// (resized; no allocation when it already has the length).
-    pub fn georeference_into(&self, system: &SystemModel, out: &mut Vec<[f64; 3]>) {
-        self.georeference_into_tv(system, None, out)
-    }
-
-    /// As [`Survey::georeference_into`], with the per-strip trajectory corrections of `tv` applied.
-    pub fn georeference_into_tv(&self, system: &SystemModel, tv: Option<&TvModel>, out: &mut Vec<[f64; 3]>) {
-        let Some(tv) = tv else {
-            return self.georeference_plain(system, out);
-        };
+    /// Georeferences every measurement with `system` and, when given, the per-strip trajectory
+    /// corrections, into the local frame, in parallel, into `out` (resized; no allocation when it
+    /// already has the length). A pulse that a changed time offset moved outside the trajectory
+    /// gives NaN.
+    pub fn georeference_into(&self, system: &SystemModel, corrections: Option<&TvModel>, out: &mut Vec<[f64; 3]>) {
         let geo = Georeferencer::new(system);
         out.resize(self.measurements.len(), [0.0; 3]);
         out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
             let mut hint = 0;
             for (j, x) in o.iter_mut().enumerate() {
-                *x = self.point_tv(&geo, Some(tv), c * CHUNK + j, &mut hint).into();
+                *x = self.point(&geo, corrections, c * CHUNK + j, &mut hint).into();
             }
         });
     }
 
-    fn georeference_plain(&self, system: &SystemModel, out: &mut Vec<[f64; 3]>) {
-        let geo = Georeferencer::new(system);
-        out.resize(self.measurements.len(), [0.0; 3]);
-        out.par_chunks_mut(CHUNK)
-            .zip(self.measurements.par_chunks(CHUNK))
-            .for_each(|(o, ms)| {
-                let mut hint = 0;
-                for (x, m) in o.iter_mut().zip(ms) {
-                    // Validated in `new`; a time offset moved beyond the trajectory end gives NaN.
-                    *x = match geo.point_hinted(&self.trajectory, m, &mut hint) {
-                        Ok(p) => self.frame.to_local(&p).into(),
-                        Err(_) => [f64::NAN; 3],
-                    };
-                }
-            });
-    }
-
-    /// The local point of measurement `i` for a georeferencer.
+    /// The local point of measurement `i` for a georeferencer, with its strip's trajectory
+    /// correction when `corrections` has one: `ΔR_NG → ΔR_NG · D_k(t)`, `Δ_NED → Δ_NED + g_k(t)`
+    /// ([`crate::timevarying`]). NaN outside the trajectory.
     #[inline]
-    pub fn point(&self, geo: &Georeferencer, i: usize, hint: &mut usize) -> Vector3<f64> {
-        match geo.point_hinted(&self.trajectory, &self.measurements[i], hint) {
+    pub fn point(
+        &self,
+        geo: &Georeferencer,
+        corrections: Option<&TvModel>,
+        i: usize,
+        hint: &mut usize,
+    ) -> Vector3<f64> {
+        let m = &self.measurements[i];
+        let strip = corrections.and_then(|c| Some((c, c.strip_of(self.strips[i])?)));
+        let p = match strip {
+            Some((c, k)) => {
+                let (ins, gnss) = c.correction(k, m.time);
+                corrected(geo, &ins, &gnss).point_hinted(&self.trajectory, m, hint)
+            }
+            None => geo.point_hinted(&self.trajectory, m, hint),
+        };
+        match p {
             Ok(p) => self.frame.to_local(&p),
             Err(_) => Vector3::repeat(f64::NAN),
         }
-    }
-
-    /// The local point of measurement `i` with the per-strip corrections of `tv` (if any):
-    /// `ΔR_NG → ΔR_NG · D_k(t)`, `Δ_NED → Δ_NED + g_k(t)` ([`crate::timevarying`]).
-    #[inline]
-    pub fn point_tv(&self, geo: &Georeferencer, tv: Option<&TvModel>, i: usize, hint: &mut usize) -> Vector3<f64> {
-        let Some(tv) = tv else {
-            return self.point(geo, i, hint);
-        };
-        let Some(k) = tv.strip_of(self.strips[i]) else {
-            return self.point(geo, i, hint);
-        };
-        let m = &self.measurements[i];
-        let (ins, gnss) = tv.correction(k, m.time);
-        let g = corrected(geo, &ins, &gnss);
-        self.point(&g, i, hint)
     }
 }
 

@@ -47,7 +47,7 @@
 //! where `m_k` is strip `k`'s mean correction (its offset; for a spline the B-spline coefficients
 //! weighted by their mean over the strip) and `R̄_k` the body → NED rotation at the middle of the
 //! strip. These constraints are imposed exactly in the adjustment (the normal equations are solved
-//! in their null space, [`crate::adjust`]); what remains inseparable after them (for example the
+//! in their null space, `solve`); what remains inseparable after them (for example the
 //! rotation of one strip about its cross-track axis and its along-track GNSS bias, one horizontal
 //! shift on flat ground) is found by the adjustment's rank and null-space check and reported, not
 //! solved. Rates and higher-order shapes are not spanned by any constant parameter and are free.

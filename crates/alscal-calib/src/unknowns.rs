@@ -31,7 +31,7 @@ pub struct Unknown {
     pub merged_because: Option<String>,
 }
 
-fn ser_members<S: serde::Serializer>(m: &[(Param, f64)], s: S) -> Result<S::Ok, S::Error> {
+pub(crate) fn ser_members<S: serde::Serializer>(m: &[(Param, f64)], s: S) -> Result<S::Ok, S::Error> {
     use serde::ser::SerializeSeq;
     let mut seq = s.serialize_seq(Some(m.len()))?;
     for (p, c) in m {
@@ -39,7 +39,7 @@ fn ser_members<S: serde::Serializer>(m: &[(Param, f64)], s: S) -> Result<S::Ok, 
     }
     seq.end()
 }
-fn ser_param<S: serde::Serializer>(p: &Param, s: S) -> Result<S::Ok, S::Error> {
+pub(crate) fn ser_param<S: serde::Serializer>(p: &Param, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(p.name())
 }
 

@@ -5,8 +5,8 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::ParamChoice;
+use alscal_calib::{calibrate, Settings};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{AreaConfig, NoiseConfig};
 use alscal_sim::Scenario;
@@ -55,6 +55,7 @@ fn auto_repeated_with_the_reported_sigma_leaves_out_only_what_is_weak_and_harmle
         &survey,
         &sim.nominal_system,
         &ParamChoice::Auto,
+        None,
         &[],
         &Settings::default(),
     )
@@ -88,7 +89,7 @@ fn auto_repeated_with_the_reported_sigma_leaves_out_only_what_is_weak_and_harmle
     let mut names: Vec<String> = cal
         .estimates
         .iter()
-        .flat_map(|e| e.members.iter().map(|(n, _)| n.clone()))
+        .flat_map(|e| e.members.iter().map(|(n, _)| n.name().to_string()))
         .collect();
     for x in &excluded {
         names.push(x.name.split(['+', '-']).next().unwrap().to_string());
@@ -97,6 +98,7 @@ fn auto_repeated_with_the_reported_sigma_leaves_out_only_what_is_weak_and_harmle
         &survey,
         &sim.nominal_system,
         &ParamChoice::List(names),
+        None,
         &[],
         &Settings::default(),
     )

@@ -12,8 +12,8 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Calibration, Settings};
 use alscal_calib::stats::{discrepancies, Discrepancies};
+use alscal_calib::{calibrate, Calibration, Settings};
 use alscal_calib::{ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sim::{PulseRecord, PulseSink, Scenario, SimError, Simulation, Summary};
@@ -52,8 +52,8 @@ struct Outcome {
 /// Issue 6's tolerance of an estimated parameter (possibly combined): 0.002° for the rotations
 /// about the scan axis, the scanner's y axis and the vertical; 1 cm for the range bias and the
 /// horizontal lever arms.
-fn tolerance(members: &[(String, f64)]) -> Option<f64> {
-    let has = |p: Param| members.iter().any(|(n, _)| n == p.name());
+fn tolerance(members: &[(Param, f64)]) -> Option<f64> {
+    let has = |p: Param| members.iter().any(|(n, _)| *n == p);
     if has(Param::BoresightRoll) || has(Param::BoresightPitch) || has(Param::BoresightYaw) {
         Some(0.002)
     } else if has(Param::RangeBias) || has(Param::LeverArmScannerX) || has(Param::LeverArmScannerY) {
@@ -63,8 +63,7 @@ fn tolerance(members: &[(String, f64)]) -> Option<f64> {
     }
 }
 
-fn effective_truth(sim: &Simulation, summary: &Summary, name: &str) -> f64 {
-    let p = Param::from_name(name).unwrap();
+fn effective_truth(sim: &Simulation, summary: &Summary, p: Param) -> f64 {
     sim.truth_system.errors[p] + summary.navigation_error_mean.of(p)
 }
 
@@ -87,13 +86,13 @@ fn calibrate_scenario(scenario: &Scenario) -> Outcome {
         navigation: Some(sim.scenario.noise.navigation_noise(&sim.scenario.navigation)),
         ..Settings::default()
     };
-    let cal = calibrate(&survey, &nominal, &ParamChoice::Auto, &control, &settings).unwrap();
+    let cal = calibrate(&survey, &nominal, &ParamChoice::Auto, None, &control, &settings).unwrap();
     let mut rows = Vec::new();
     for est in &cal.estimates {
         let t: f64 = est
             .members
             .iter()
-            .map(|(n, c)| c * effective_truth(&sim, &summary, n))
+            .map(|(n, c)| c * effective_truth(&sim, &summary, *n))
             .sum();
         println!(
             "{:55} {:+.6} ± {:.6} (formal {:.6}) truth {:+.6} ({:+.2}σ) tolerance {:?}",
@@ -107,9 +106,9 @@ fn calibrate_scenario(scenario: &Scenario) -> Outcome {
         );
         rows.push((est.name.clone(), est.estimate, t, est.sigma, tolerance(&est.members)));
     }
-    let before = discrepancies(&survey, &nominal, &cal.patch_set, &control);
-    let after = discrepancies(&survey, &cal.system, &cal.patch_set, &control);
-    let ideal = discrepancies(&survey, &sim.truth_system, &cal.patch_set, &control);
+    let before = discrepancies(&survey, &nominal, None, &cal.patch_set, &control);
+    let after = discrepancies(&survey, &cal.system, None, &cal.patch_set, &control);
+    let ideal = discrepancies(&survey, &sim.truth_system, None, &cal.patch_set, &control);
     println!(
         "height RMS before {:.4} after {:.4} true system {:.4}; planimetric {:.4} -> {:.4} (true {:.4})",
         before.height.rms,
@@ -133,7 +132,7 @@ fn row(o: &Outcome, p: Param) -> &(String, f64, f64, f64, Option<f64>) {
         .cal
         .estimates
         .iter()
-        .position(|e| e.members.iter().any(|(n, _)| n == p.name()))
+        .position(|e| e.members.iter().any(|(n, _)| *n == p))
         .unwrap_or_else(|| panic!("{p} not estimated"));
     &o.rows[i]
 }
@@ -195,7 +194,7 @@ fn noise_free_strips_are_pulled_to_the_control() {
             .cal
             .estimates
             .iter()
-            .position(|e| e.members.iter().any(|(n, _)| n == p.name()))
+            .position(|e| e.members.iter().any(|(n, _)| *n == p))
         {
             let (name, est, truth, sigma, _) = &o.rows[i];
             assert!((est - truth).abs() <= 3.0 * sigma, "{name}: {est} vs {truth} ± {sigma}");

@@ -13,8 +13,8 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::ParamChoice;
+use alscal_calib::{calibrate, Settings};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 
@@ -45,6 +45,7 @@ fn yaw_and_the_heading_error_are_merged_when_the_random_effects_cannot_separate_
             "boresight,scan_angle_offset,ins_attitude.d,lever_arm_scanner.x,lever_arm_scanner.y,range_bias",
         )
         .unwrap(),
+        None,
         &[],
         &settings,
     )

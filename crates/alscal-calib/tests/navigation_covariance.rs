@@ -12,8 +12,8 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::ParamChoice;
+use alscal_calib::{calibrate, Settings};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::Scenario;
 use alscal_sim::scenario::{AreaConfig, BuildingsConfig, NoiseConfig};
@@ -71,6 +71,7 @@ fn ratios(seed: u64) -> Vec<[f64; 4]> {
             &survey,
             &sim.nominal_system,
             &ParamChoice::parse(PARAMS).unwrap(),
+            None,
             &[],
             settings,
         )
@@ -91,11 +92,7 @@ fn ratios(seed: u64) -> Vec<[f64; 4]> {
     let mut out = Vec::new();
     for (g, e) in gls.estimates.iter().zip(&ls.estimates) {
         assert_eq!(g.name, e.name);
-        let truth: f64 = e
-            .members
-            .iter()
-            .map(|(n, c)| c * sim.truth_system.errors[Param::from_name(n).unwrap()])
-            .sum();
+        let truth: f64 = e.members.iter().map(|(n, c)| c * sim.truth_system.errors[*n]).sum();
         let (dev_g, dev) = (g.estimate - truth, e.estimate - truth);
         // The least-squares σ without the model: the empirical (within-block) part alone is
         // sigma_cluster² minus the model's shares.

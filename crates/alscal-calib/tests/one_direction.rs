@@ -7,8 +7,8 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::ParamChoice;
+use alscal_calib::{calibrate, Settings};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{AreaConfig, TerrainKind};
 use alscal_sim::Scenario;
@@ -33,15 +33,22 @@ fn flat_ground_in_one_direction_keeps_roll_and_yaw_apart_and_reports_what_it_can
         navigation: Some(sim.scenario.noise.navigation_noise(&sim.scenario.navigation)),
         ..Settings::default()
     };
-    let cal = calibrate(&survey, &sim.nominal_system, &ParamChoice::Auto, &control, &settings).unwrap();
+    let cal = calibrate(
+        &survey,
+        &sim.nominal_system,
+        &ParamChoice::Auto,
+        None,
+        &control,
+        &settings,
+    )
+    .unwrap();
     for e in &cal.estimates {
         println!("{:60} {:+.6} ± {:.6}", e.name, e.estimate, e.sigma);
     }
     for m in &cal.design_merges {
         println!("merged: {m}");
     }
-    let has =
-        |e: &alscal_calib::adjust::Estimate, p: Param| e.members.iter().any(|(n, c)| n == p.name() && c.abs() > 0.5);
+    let has = |e: &alscal_calib::Estimate, p: Param| e.members.iter().any(|(n, c)| *n == p && c.abs() > 0.5);
     assert!(
         !cal.estimates
             .iter()

@@ -26,7 +26,7 @@ fn palmer_scan_angle_offset_is_estimated_apart_from_boresight_roll() {
     let (truth, survey, cal) =
         common::simulate_and_calibrate(&mut s, common::SCAN_AXIS_TRUTH, common::SCAN_AXIS_PARAMS);
     assert!(survey.has_along_track_angles());
-    let has = |i: usize, p: Param| cal.estimates[i].members.iter().any(|(n, _)| n == p.name());
+    let has = |i: usize, p: Param| cal.estimates[i].members.iter().any(|(n, _)| *n == p);
     let n = cal.estimates.len();
     let value = |i: usize| common::truth_of(&cal.estimates[i], &truth);
     for (i, e) in cal.estimates.iter().enumerate() {

@@ -2,25 +2,22 @@
 //! `alscal_calib::synthetic`, independent of the adjustment) with injected errors of the sizes of
 //! issue 6, two different scenes and flight plans, and an unobservable design.
 
-use alscal_calib::adjust::{calibrate, Calibration, Estimate, Settings};
 use alscal_calib::error::CalibError;
 use alscal_calib::stats::discrepancies;
 use alscal_calib::synthetic::{building_grid, Building, Ground, Scene, SyntheticSurvey};
+use alscal_calib::{calibrate, Calibration, Estimate, Settings};
 use alscal_calib::{ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sensitivity::design::NominalStrip;
 
 fn truth_of(e: &Estimate, truth: &SystemModel) -> f64 {
-    e.members
-        .iter()
-        .map(|(n, c)| c * truth.errors[Param::from_name(n).unwrap()])
-        .sum()
+    e.members.iter().map(|(n, c)| c * truth.errors[*n]).sum()
 }
 
 fn estimate_with(cal: &Calibration, p: Param) -> &Estimate {
     cal.estimates
         .iter()
-        .find(|e| e.members.iter().any(|(n, _)| n == p.name()))
+        .find(|e| e.members.iter().any(|(n, _)| *n == p))
         .unwrap_or_else(|| {
             panic!(
                 "{p} not estimated: {:?}",
@@ -36,6 +33,7 @@ fn run(s: &SyntheticSurvey, start: &SystemModel, params: &str) -> (Survey, Resul
         &survey,
         start,
         &ParamChoice::parse(params).unwrap(),
+        None,
         &[],
         &Settings::default(),
     );
@@ -91,9 +89,9 @@ fn check_issue_tolerances(survey: &Survey, cal: &Calibration, truth: &SystemMode
         );
     }
     let set = &cal.patch_set;
-    let before = discrepancies(survey, start, set, &[]);
-    let after = discrepancies(survey, &cal.system, set, &[]);
-    let ideal = discrepancies(survey, truth, set, &[]);
+    let before = discrepancies(survey, start, None, set, &[]);
+    let after = discrepancies(survey, &cal.system, None, set, &[]);
+    let ideal = discrepancies(survey, truth, None, set, &[]);
     println!(
         "height RMS before {:.4} after {:.4} with the true system {:.4}; noise {:.4}; planimetric pair RMS before {:.4} after {:.4}",
         before.height.rms, after.height.rms, ideal.height.rms, after.noise_rms, before.planimetric_rms, after.planimetric_rms
@@ -305,7 +303,7 @@ fn flat_ground_flown_in_one_direction_is_reported_unobservable() {
 
 #[test]
 fn control_points_determine_the_vertical_gnss_bias_that_strips_cannot() {
-    use alscal_calib::control::read_control;
+    use alscal_calib::read_control;
     let mut truth = injected();
     truth.errors[Param::LeverArmScannerZ] = 0.0;
     truth.errors[Param::GnssBiasD] = 0.10;
@@ -352,6 +350,7 @@ fn control_points_determine_the_vertical_gnss_bias_that_strips_cannot() {
         &survey,
         &start,
         &ParamChoice::parse("boresight,gnss_bias_ned.d").unwrap(),
+        None,
         &[],
         &Settings::default(),
     )
@@ -362,6 +361,7 @@ fn control_points_determine_the_vertical_gnss_bias_that_strips_cannot() {
         &survey,
         &start,
         &ParamChoice::parse("boresight,range_bias,lever_arm_scanner.x,lever_arm_scanner.y,gnss_bias_ned.d").unwrap(),
+        None,
         &control,
         &Settings::default(),
     )
@@ -370,8 +370,8 @@ fn control_points_determine_the_vertical_gnss_bias_that_strips_cannot() {
     check_within_3_sigma(&cal, &truth);
     let e = estimate_with(&cal, Param::GnssBiasD);
     assert!((e.estimate - 0.10).abs() < 0.01, "{}", e.estimate);
-    let before = discrepancies(&survey, &start, &cal.patch_set, &control);
-    let after = discrepancies(&survey, &cal.system, &cal.patch_set, &control);
+    let before = discrepancies(&survey, &start, None, &cal.patch_set, &control);
+    let after = discrepancies(&survey, &cal.system, None, &cal.patch_set, &control);
     println!(
         "control residual RMS {:.4} -> {:.4} ({} residuals)",
         before.control_summary.rms, after.control_summary.rms, after.control_summary.count

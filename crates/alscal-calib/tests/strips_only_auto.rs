@@ -14,9 +14,9 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::stats::discrepancies;
 use alscal_calib::ParamChoice;
+use alscal_calib::{calibrate, Settings};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::Scenario;
 
@@ -34,7 +34,7 @@ fn strips_only_auto_choice_keeps_the_calibration_targets() {
         navigation: Some(sim.scenario.noise.navigation_noise(&sim.scenario.navigation)),
         ..Settings::default()
     };
-    let cal = calibrate(&survey, &sim.nominal_system, &ParamChoice::Auto, &[], &settings).unwrap();
+    let cal = calibrate(&survey, &sim.nominal_system, &ParamChoice::Auto, None, &[], &settings).unwrap();
     assert!(
         cal.navigation_effects.is_some(),
         "the random-effects estimator was not used"
@@ -54,7 +54,7 @@ fn strips_only_auto_choice_keeps_the_calibration_targets() {
         let e = cal
             .estimates
             .iter()
-            .find(|e| e.members.first().is_some_and(|(n, _)| n == p.name()))
+            .find(|e| e.members.first().is_some_and(|(n, _)| *n == p))
             .unwrap_or_else(|| {
                 panic!(
                     "{p} not estimated: {:?}",
@@ -66,6 +66,8 @@ fn strips_only_auto_choice_keeps_the_calibration_targets() {
     }
     // The strips fit: the height RMS falls from metres to centimetres (0.025 m here; 0.26 m when
     // the choice collapsed).
-    let after = discrepancies(&survey, &cal.system, &cal.patch_set, &[]).height.rms;
+    let after = discrepancies(&survey, &cal.system, None, &cal.patch_set, &[])
+        .height
+        .rms;
     assert!(after < 0.05, "height RMS after {after}");
 }

@@ -5,9 +5,9 @@
 
 mod common;
 
-use alscal_calib::adjust::{calibrate_tv, Calibration, Settings};
-use alscal_calib::stats::{discrepancies, discrepancies_tv, Discrepancies};
+use alscal_calib::stats::{discrepancies, Discrepancies};
 use alscal_calib::timevarying::{TvModel, TvRequest};
+use alscal_calib::{calibrate, Calibration, Settings};
 use alscal_calib::{CalibError, ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::Scenario;
@@ -99,7 +99,7 @@ fn make() -> Data {
 
 fn run(d: &Data, params: &str, tv: Option<&str>) -> Result<Calibration, CalibError> {
     let req = tv.map(|t| TvRequest::parse(t, "linear", 10.0).unwrap());
-    calibrate_tv(
+    calibrate(
         &d.survey,
         &d.sim.nominal_system,
         &ParamChoice::parse(params).unwrap(),
@@ -112,11 +112,7 @@ fn run(d: &Data, params: &str, tv: Option<&str>) -> Result<Calibration, CalibErr
 fn show(d: &Data, cal: &Calibration) -> (Discrepancies, Discrepancies) {
     let truth = &d.sim.truth_system;
     for est in &cal.estimates {
-        let t: f64 = est
-            .members
-            .iter()
-            .map(|(n, c)| c * truth.errors[Param::from_name(n).unwrap()])
-            .sum();
+        let t: f64 = est.members.iter().map(|(n, c)| c * truth.errors[*n]).sum();
         println!(
             "{:45} {:+.6} ± {:.6} truth {:+.6} ({:+.2}σ)",
             est.name,
@@ -135,8 +131,8 @@ fn show(d: &Data, cal: &Calibration) -> (Discrepancies, Discrepancies) {
         }
     }
     let tvm = cal.time_varying.as_ref().map(|t| &t.model);
-    let after = discrepancies_tv(&d.survey, &cal.system, tvm, &cal.patch_set, &[]);
-    let before = discrepancies(&d.survey, &d.sim.nominal_system, &cal.patch_set, &[]);
+    let after = discrepancies(&d.survey, &cal.system, tvm, &cal.patch_set, &[]);
+    let before = discrepancies(&d.survey, &d.sim.nominal_system, None, &cal.patch_set, &[]);
     println!(
         "height RMS before {:.4} after {:.4} noise {:.4}; planimetric {:.4} -> {:.4}",
         before.height.rms, after.height.rms, after.noise_rms, before.planimetric_rms, after.planimetric_rms
@@ -258,7 +254,7 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
             tm.coefficients[i] = d.sim.navigation.strip_gnss_bias[k][2];
         }
     }
-    let ideal = discrepancies_tv(&d.survey, truth_sys, Some(&tm), &cal.patch_set, &[]);
+    let ideal = discrepancies(&d.survey, truth_sys, Some(&tm), &cal.patch_set, &[]);
     println!(
         "height RMS: constant-only {:.4}, time-varying {:.4}, truth (floor) {:.4}, within-strip noise {:.4}",
         after_constant.height.rms, after.height.rms, ideal.height.rms, after.noise_rms
@@ -271,12 +267,10 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
             _ => 0.0,
         }
     };
-    let truth_of = |members: &[(String, f64)], with_shift: bool| -> f64 {
+    let truth_of = |members: &[(Param, f64)], with_shift: bool| -> f64 {
         members
             .iter()
-            .map(|(n, c)| {
-                c * (truth_sys.errors[Param::from_name(n).unwrap()] + if with_shift { shift(n) } else { 0.0 })
-            })
+            .map(|(n, c)| c * (truth_sys.errors[*n] + if with_shift { shift(n.name()) } else { 0.0 }))
             .sum()
     };
     // (a): some constant-only estimate is off its truth by more than 3σ, and the strips stay apart
@@ -392,7 +386,7 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
         let e = cal
             .estimates
             .iter()
-            .find(|x| x.members.iter().any(|(n, _)| n == p.name()))
+            .find(|x| x.members.iter().any(|(n, _)| *n == p))
             .unwrap();
         let tr = truth_of(&e.members, true);
         if 3.0 * e.sigma <= tol {
@@ -441,12 +435,12 @@ fn a_per_strip_ins_offset_beside_an_along_track_lever_arm_is_reported() {
 fn the_corrected_trajectory_reproduces_the_corrected_points() {
     // docs/calibration.md: the per-strip corrections are applied by writing a corrected trajectory
     // (R_NG ← D R_NG, t_W ← t_W + R_GW g) that the calibrated system georeferences as usual. Check it
-    // against the model's own corrected points (Survey::point_tv) with large corrections: the two
+    // against the model's own corrected points (Survey::point with the corrections) with large corrections: the two
     // differ by the turn of the local level over the shift (1.6·10⁻⁸ rad per 10 cm, 0.05 mm at 1 km
     // for 3 m) and the interpolation of a correction linear in time between 200 Hz samples (exact for
     // positions, second order for attitude): 1 mm is ample and far below any correction's effect.
-    use alscal_calib::adjust::TimeVaryingResult;
     use alscal_calib::report::corrected_trajectory;
+    use alscal_calib::TimeVaryingResult;
     use alscal_model::georef::Georeferencer;
     let d = simulate();
     let times: Vec<f64> = d.survey.measurements.iter().map(|m| m.time).collect();
@@ -475,8 +469,8 @@ fn the_corrected_trajectory_reproduces_the_corrected_points() {
     let mut moved = 0.0f64;
     let mut hint = 0;
     for i in (0..d.survey.len()).step_by(997) {
-        let a = d.survey.point_tv(&geo, Some(&model), i, &mut hint);
-        let plain = d.survey.point(&geo, i, &mut hint);
+        let a = d.survey.point(&geo, Some(&model), i, &mut hint);
+        let plain = d.survey.point(&geo, None, i, &mut hint);
         let p = geo.point(&corrected, &d.survey.measurements[i]).unwrap();
         let b = d.survey.frame.to_local(&p);
         worst = worst.max((a - b).norm());
@@ -507,7 +501,7 @@ fn per_strip_corrections_with_a_navigation_model_warn_that_their_sigma_is_not_va
         ..Settings::default()
     };
     let req = TvRequest::parse(MODEL, "linear", 10.0).unwrap();
-    let with_model = calibrate_tv(
+    let with_model = calibrate(
         &d.survey,
         &d.sim.nominal_system,
         &ParamChoice::parse(PARAMS).unwrap(),

@@ -1,7 +1,7 @@
 //! Shared by the calibration tests that simulate a survey with alscal-sim (an independent
 //! implementation of the survey): run a scenario and keep what the scanner records.
 
-use alscal_calib::adjust::{calibrate, Calibration, ControlTarget, Estimate, Settings};
+use alscal_calib::{calibrate, Calibration, ControlTarget, Estimate, Settings};
 use alscal_calib::{ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::{AreaConfig, NoiseConfig, ScanPattern, Scenario};
@@ -106,6 +106,7 @@ pub fn simulate_and_calibrate(
         &survey,
         &sim.nominal_system,
         &ParamChoice::parse(params).unwrap(),
+        None,
         &[],
         &Settings::default(),
     )
@@ -116,10 +117,7 @@ pub fn simulate_and_calibrate(
 /// The true value of an estimate (its members' combination of `truth`).
 #[allow(dead_code)]
 pub fn truth_of(e: &Estimate, truth: &ErrorParams) -> f64 {
-    e.members
-        .iter()
-        .map(|(m, c)| c * truth[Param::from_name(m).unwrap()])
-        .sum()
+    e.members.iter().map(|(m, c)| c * truth[*m]).sum()
 }
 
 /// The true value of an estimate as a calibration can know it: its members' combination of
@@ -130,10 +128,7 @@ pub fn truth_of(e: &Estimate, truth: &ErrorParams) -> f64 {
 pub fn truth_with_flight_mean(e: &Estimate, truth: &ErrorParams, summary: &Summary) -> f64 {
     e.members
         .iter()
-        .map(|(name, c)| {
-            let p = Param::from_name(name).unwrap();
-            c * (truth[p] + summary.navigation_error_mean.of(p))
-        })
+        .map(|(p, c)| c * (truth[*p] + summary.navigation_error_mean.of(*p)))
         .sum()
 }
 
@@ -147,5 +142,5 @@ pub fn control_as_read(sim: &Simulation, survey: &Survey) -> Vec<ControlTarget> 
     let zone = control_zone(sim);
     std::fs::write(&path, control_csv(&surveyed_control(sim), zone)).unwrap();
     let crs = format!("utm:{}{}", zone.zone, if zone.north { "n" } else { "s" });
-    alscal_calib::control::read_control(&path, &crs, &survey.frame).unwrap()
+    alscal_calib::read_control(&path, &crs, &survey.frame).unwrap()
 }

@@ -1,11 +1,11 @@
 //! `alscal calibrate`: estimate the systematic errors from the strips' overlaps (and control
 //! targets), write the calibrated system file and a report (issue 6; docs/calibration.md).
 
-use alscal_calib::adjust::{calibrate_tv, Calibration, Robust, Settings};
-use alscal_calib::control::read_control;
+use alscal_calib::read_control;
 use alscal_calib::report::{corrected_trajectory, corrections_csv, html, CalibrationDocument};
-use alscal_calib::stats::{discrepancies, discrepancies_tv, Discrepancies};
+use alscal_calib::stats::{discrepancies, Discrepancies};
 use alscal_calib::timevarying::TvRequest;
+use alscal_calib::{calibrate, Calibration, Robust, Settings};
 use alscal_calib::{ParamChoice, Survey};
 use alscal_formats::atomic::write_atomic;
 use alscal_formats::crs::CrsRequest;
@@ -194,9 +194,9 @@ pub fn calibrate_and_write_tv(
     output: &Path,
 ) -> Result<(Calibration, Discrepancies, Discrepancies)> {
     let choice = ParamChoice::parse(choice_text)?;
-    let cal = calibrate_tv(survey, system, &choice, tv, control, settings)?;
-    let before = discrepancies(survey, system, &cal.patch_set, control);
-    let after = discrepancies_tv(
+    let cal = calibrate(survey, system, &choice, tv, control, settings)?;
+    let before = discrepancies(survey, system, None, &cal.patch_set, control);
+    let after = discrepancies(
         survey,
         &cal.system,
         cal.time_varying.as_ref().map(|t| &t.model),

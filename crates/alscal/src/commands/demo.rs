@@ -20,9 +20,9 @@
 //!    the same table in `DIR/demo.json`.
 
 use crate::commands::calibrate::{calibrate_and_write, read_measurements};
-use alscal_calib::adjust::Settings;
-use alscal_calib::control::read_control;
+use alscal_calib::read_control;
 use alscal_calib::stats::discrepancies;
+use alscal_calib::Settings;
 use alscal_calib::Survey;
 use alscal_formats::system::write_system;
 use alscal_formats::trajectory::read_trajectory;
@@ -140,7 +140,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
     };
     let (cal, before, after) =
         calibrate_and_write(&survey, &sim.nominal_system, "auto", &control, &settings, &cal_dir)?;
-    let ideal = discrepancies(&survey, &sim.truth_system, &cal.patch_set, &control);
+    let ideal = discrepancies(&survey, &sim.truth_system, None, &cal.patch_set, &control);
     let effects = cal.navigation_effects.as_ref().map_or(String::new(), |n| {
         format!(
             ", the navigation errors as {} random effects over {} blocks of {} s",
@@ -168,17 +168,14 @@ pub fn run(a: DemoArgs) -> Result<()> {
         "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  {:5}  least-squares σ (its largest slow-navigation share)",
         "parameter", "estimate", "truth", "σ", "dev/σ", "tolerance", "3σ+tol"
     );
-    let truth_of = |name: &str| -> f64 {
-        let Some(p) = Param::from_name(name) else { return 0.0 };
-        sim.truth_system.errors[p] + summary.navigation_error_mean.of(p)
-    };
+    let truth_of = |p: &Param| -> f64 { sim.truth_system.errors[*p] + summary.navigation_error_mean.of(*p) };
     let mut failed = Vec::new();
     let mut undetermined = Vec::new();
     let mut rows = Vec::new();
     // A scanner with an along-track angle (Palmer) has boresight roll and the scan-angle offset
     // estimated apart (they are not identical there); issue 6's rotation about the scan axis is
     // then their combination, with σ from the estimates' covariance.
-    let has = |e: &alscal_calib::adjust::Estimate, p: Param| e.members.iter().any(|(n, _)| n == p.name());
+    let has = |e: &alscal_calib::Estimate, p: Param| e.members.iter().any(|(n, _)| *n == p);
     let roll_row = cal
         .estimates
         .iter()
@@ -239,8 +236,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
             share
         );
     };
-    let truth_row =
-        |e: &alscal_calib::adjust::Estimate| -> f64 { e.members.iter().map(|(n, c)| c * truth_of(n)).sum() };
+    let truth_row = |e: &alscal_calib::Estimate| -> f64 { e.members.iter().map(|(n, c)| c * truth_of(n)).sum() };
     for (i, e) in cal.estimates.iter().enumerate() {
         let tol = if scan_axis.is_some_and(|(r, _)| r == i) {
             None // the combination below carries the tolerance
@@ -284,11 +280,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         Param::LeverArmScannerX,
         Param::LeverArmScannerY,
     ] {
-        if !cal
-            .estimates
-            .iter()
-            .any(|e| e.members.iter().any(|(n, _)| n == p.name()))
-        {
+        if !cal.estimates.iter().any(|e| e.members.iter().any(|(n, _)| *n == p)) {
             println!("   {:50} not estimated: FAIL", p.name());
             failed.push(p.name().to_string());
         }
@@ -372,8 +364,8 @@ pub fn run(a: DemoArgs) -> Result<()> {
 /// for the rotations about the scan axis (boresight roll with the scan-angle offset), the scanner's
 /// y axis (boresight pitch with the scan-plane tilt) and the vertical (boresight yaw, with the INS
 /// heading error in level flight); 1 cm for the range bias and the horizontal lever arms.
-pub fn issue6_tolerance(members: &[(String, f64)]) -> Option<f64> {
-    let has = |p: Param| members.iter().any(|(n, _)| n == p.name());
+pub fn issue6_tolerance(members: &[(Param, f64)]) -> Option<f64> {
+    let has = |p: Param| members.iter().any(|(n, _)| *n == p);
     if has(Param::BoresightRoll) || has(Param::BoresightPitch) || has(Param::BoresightYaw) {
         Some(0.002)
     } else if has(Param::RangeBias) || has(Param::LeverArmScannerX) || has(Param::LeverArmScannerY) {

@@ -7,9 +7,8 @@
 //! a surveyed roof face): the plane through them is held, its offset with `sigma` and its normal
 //! with `sigma` over its extent.
 
-use crate::adjust::ControlTarget;
 use crate::error::CalibError;
-use crate::patches::fit_plane;
+use crate::observations::patches::{fit_plane, Patch, PatchSet, PatchSettings, StripTrees};
 use crate::survey::LocalFrame;
 use alscal_formats::crs::CrsRequest;
 use alscal_model::frames::{Ecef, Vector};
@@ -17,6 +16,40 @@ use alscal_model::geodesy::{ecef_to_geodetic, geodetic_to_ecef, Geodetic};
 use alscal_model::utm::{from_utm, UtmZone};
 use nalgebra::Vector3;
 use std::path::Path;
+
+/// A control point or plane in the local frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlTarget {
+    /// Its id.
+    pub id: String,
+    /// Position, local frame (for a plane: the centroid of its points).
+    pub position: Vector3<f64>,
+    /// Standard deviation of its height across the surface, metres.
+    pub sigma: f64,
+    /// For a control plane: its normal and extent (metres); the normal is then held (with a prior).
+    pub plane: Option<(Vector3<f64>, f64)>,
+    /// For a control plane: its points in file order, the outline of the surveyed face (local
+    /// frame); only strip points inside it observe the plane. Empty for a control point.
+    pub outline: Vec<Vector3<f64>>,
+}
+
+/// True if `q` projects inside the polygon `outline` on the plane of normal `n` (even-odd rule).
+pub(crate) fn inside_outline(outline: &[Vector3<f64>], n: &Vector3<f64>, q: &Vector3<f64>) -> bool {
+    let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let e1 = n.cross(&helper).normalize();
+    let e2 = n.cross(&e1);
+    let (qx, qy) = (e1.dot(q), e2.dot(q));
+    let mut inside = false;
+    let m = outline.len();
+    for i in 0..m {
+        let (a, b) = (&outline[i], &outline[(i + 1) % m]);
+        let (ax, ay, bx, by) = (e1.dot(a), e2.dot(a), e1.dot(b), e2.dot(b));
+        if (ay > qy) != (by > qy) && qx < ax + (qy - ay) * (bx - ax) / (by - ay) {
+            inside = !inside;
+        }
+    }
+    inside
+}
 
 /// Reads a control file into targets in the survey's local frame.
 pub fn read_control(path: &Path, crs: &str, frame: &LocalFrame) -> Result<Vec<ControlTarget>, CalibError> {
@@ -131,6 +164,76 @@ pub fn read_control(path: &Path, crs: &str, frame: &LocalFrame) -> Result<Vec<Co
     Ok(out)
 }
 
+/// Adds the control targets to a patch set: each becomes a plane through the target (prior on
+/// its offset, σ of the target; for a control plane also on its normal), observed by every
+/// strip's points around it.
+pub(crate) fn add_controls(
+    set: &mut PatchSet,
+    points: &[[f64; 3]],
+    trees: &StripTrees,
+    controls: &[ControlTarget],
+    settings: &PatchSettings,
+) {
+    let mut buf = Vec::new();
+    let radius = set.radius.max(2.0) * 1.5;
+    for (ci, c) in controls.iter().enumerate() {
+        let reach = match c.plane {
+            Some((_, extent)) if c.outline.len() >= 3 => extent,
+            _ => radius,
+        };
+        let search = (reach * reach + set.gate * set.gate).sqrt();
+        let mut obs = Vec::new();
+        let mut normal = c.plane.map(|(n, _)| n);
+        let mut nstrips = 0u16;
+        for k in 0..trees.ids.len() {
+            trees.within(k, &c.position, search, settings.points_per_strip * 16, &mut buf);
+            let sel: Vec<u32> = buf
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    let q = Vector3::from(points[i as usize]);
+                    let d = q - c.position;
+                    match c.plane {
+                        // A surveyed face: the points inside its outline, within the gate across it
+                        // (not a disc around its centroid, which on a roof reaches the other face,
+                        // the eaves and the ground, and biased roll by 0.00017° on hilly ground).
+                        Some((n, _)) if c.outline.len() >= 3 => {
+                            n.dot(&d).abs() <= set.gate && inside_outline(&c.outline, &n, &q)
+                        }
+                        _ => d.xy().norm() <= radius && d.z.abs() <= set.gate,
+                    }
+                })
+                .collect();
+            if sel.len() < settings.min_points {
+                continue;
+            }
+            if normal.is_none() {
+                normal = fit_plane(sel.iter().map(|&i| Vector3::from(points[i as usize]))).map(|f| f.normal);
+            }
+            nstrips += 1;
+            let m = (settings.points_per_strip * 2).min(sel.len());
+            let mut sel = sel;
+            sel.sort_unstable();
+            obs.extend((0..m).map(|j| sel[j * sel.len() / m]));
+        }
+        if nstrips == 0 {
+            continue;
+        }
+        let start = set.obs.len() as u32;
+        set.obs.extend_from_slice(&obs);
+        set.patches.push(Patch {
+            centre: c.position,
+            normal: normal.unwrap_or(Vector3::z()),
+            seed_strip: u16::MAX,
+            start,
+            end: set.obs.len() as u32,
+            strips: nstrips,
+            fit_rms: f64::NAN,
+            control: Some(ci as u32),
+        });
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,5 +286,37 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("header"));
+    }
+
+    #[test]
+    fn a_surveyed_face_is_observed_inside_its_outline_only() {
+        // A 10 m × 6 m roof face sloping 35° (corners in order), and points on its plane inside,
+        // just outside each edge, and beyond the ridge.
+        let (s, c) = 35f64.to_radians().sin_cos();
+        let along = Vector3::x();
+        let up_slope = Vector3::new(0.0, c, s);
+        let n = along.cross(&up_slope);
+        let o = Vector3::new(100.0, 200.0, 30.0);
+        let at = |u: f64, v: f64| o + along * u + up_slope * v;
+        let outline = vec![at(0.0, 0.0), at(10.0, 0.0), at(10.0, 6.0), at(0.0, 6.0)];
+        assert!(inside_outline(&outline, &n, &at(5.0, 3.0)));
+        assert!(inside_outline(&outline, &n, &at(0.1, 5.9)));
+        for (u, v) in [(-0.1, 3.0), (10.1, 3.0), (5.0, -0.1), (5.0, 6.1), (5.0, 9.0)] {
+            assert!(!inside_outline(&outline, &n, &at(u, v)), "({u}, {v}) is outside");
+        }
+        // The test is on the projection: a point off the plane projects by its in-plane position.
+        assert!(inside_outline(&outline, &n, &(at(5.0, 3.0) + n * 0.3)));
+        // A triangle (a hipped roof's end face) and a concave outline (even-odd rule).
+        let tri = vec![at(0.0, 0.0), at(10.0, 0.0), at(5.0, 6.0)];
+        assert!(inside_outline(&tri, &n, &at(5.0, 3.0)) && !inside_outline(&tri, &n, &at(1.0, 5.0)));
+        let ell = vec![
+            at(0.0, 0.0),
+            at(10.0, 0.0),
+            at(10.0, 2.0),
+            at(2.0, 2.0),
+            at(2.0, 6.0),
+            at(0.0, 6.0),
+        ];
+        assert!(inside_outline(&ell, &n, &at(1.0, 5.0)) && !inside_outline(&ell, &n, &at(6.0, 4.0)));
     }
 }

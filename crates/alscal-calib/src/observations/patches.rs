@@ -19,6 +19,10 @@
 //! 5. A patch seen by at least two strips is kept, with at most `points_per_strip` points of each
 //!    strip, spread evenly: those points are the observations, the plane's parameters unknowns.
 
+use super::control::{add_controls, ControlTarget};
+use super::Estimates;
+use crate::settings::Settings;
+use crate::survey::Survey;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -350,6 +354,52 @@ pub fn find_patches(
     }
     rms.sort_by(f64::total_cmp);
     set.noise = rms.get(rms.len() / 2).copied().unwrap_or(f64::NAN);
+    set
+}
+
+/// Keeps every k-th patch so that at most `max` observations remain (spread over the survey).
+fn thin(set: &mut PatchSet, max: usize) {
+    if set.obs.len() <= max || max == 0 {
+        return;
+    }
+    let keep = max as f64 / set.obs.len() as f64;
+    let mut obs = Vec::with_capacity(max + 1024);
+    let mut patches = Vec::with_capacity((set.patches.len() as f64 * keep) as usize + 1);
+    let mut acc = 0.0;
+    for p in &set.patches {
+        acc += keep;
+        if acc >= 1.0 {
+            acc -= 1.0;
+            let mut q = *p;
+            q.start = obs.len() as u32;
+            obs.extend_from_slice(&set.obs[p.start as usize..p.end as usize]);
+            q.end = obs.len() as u32;
+            patches.push(q);
+        }
+    }
+    set.obs = obs;
+    set.patches = patches;
+}
+
+/// The patches of the point cloud georeferenced at `at` (its points into `points`, reused): the
+/// strips' overlaps within `gate` across a plane (metres), with the patch radius of the first
+/// search (`None`: from the point density), thinned to the most observations, and the control
+/// targets added as patches.
+pub(crate) fn patches_at(
+    survey: &Survey,
+    at: Estimates,
+    controls: &[ControlTarget],
+    settings: &Settings,
+    gate: f64,
+    radius: Option<f64>,
+    points: &mut Vec<[f64; 3]>,
+) -> PatchSet {
+    survey.georeference_into(at.system, at.corrections, points);
+    let ids = survey.strip_ids();
+    let trees = StripTrees::build(points, &survey.strips, &ids);
+    let mut set = find_patches(points, &trees, &settings.patches, gate, radius);
+    thin(&mut set, settings.max_observations);
+    add_controls(&mut set, points, &trees, controls, &settings.patches);
     set
 }
 
