@@ -42,7 +42,7 @@ const KEY_PROJECTED_TYPE: u16 = 3072;
 ///
 /// ```
 /// let dem = alscal_dem::geotiff::read_geotiff(concat!(env!("CARGO_MANIFEST_DIR"),
-///     "/../../../shared/data/dem/dem-hills.tiff"));
+///     "/../../tests/data/dem/dem-hills.tiff"));
 /// # if let Ok(dem) = dem {
 /// assert_eq!((dem.grid.width(), dem.grid.height()), (333, 218));
 /// # }

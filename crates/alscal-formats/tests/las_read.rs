@@ -1,7 +1,7 @@
 //! The LAS/LAZ reader against laspy (an independent implementation): every file of
-//! tests/data/las (the shared real files and one file per point format 0–10, some as LAZ) and
-//! tests/data/leeward reads, in chunks, with the coordinates and attributes laspy reads
-//! (reference values made by scripts/make_las_fixtures.py).
+//! tests/data/las (the real files from other projects and one file per point format 0–10, some
+//! as LAZ) and tests/data/leeward reads, in chunks, with the coordinates and attributes laspy
+//! reads (reference values made by scripts/make_las_fixtures.py).
 
 use alscal_formats::crs::{PointKind, US_SURVEY_FOOT};
 use alscal_formats::gpstime::TimeScale;
@@ -72,7 +72,7 @@ fn every_file_reads_as_laspy_reads_it() {
 }
 
 #[test]
-fn header_facts_of_the_shared_files() {
+fn header_facts_of_the_real_files() {
     let r = LasReader::open(repo().join("tests/data/las/mvk-thin.las")).unwrap();
     let i = r.info();
     assert_eq!((i.version, i.point_format, i.points), ((1, 2), 1, 6280));

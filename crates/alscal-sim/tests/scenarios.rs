@@ -116,7 +116,7 @@ fn errors_against_truth(sim: &Simulation, traj: &Trajectory, records: &[PulseRec
 fn geotiff_dem_scene_hits_the_interpolated_dem() {
     let mut s = small();
     s.terrain.kind = TerrainKind::Geotiff;
-    s.terrain.path = Some(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/dem/dem-hills.tiff").into());
+    s.terrain.path = Some(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/dem/dem-hills.tiff").into());
     // Random buildings over an area larger than the DEM (2.6 × 2.2 km, with nodata): those outside
     // or on nodata are left out and counted, not an error.
     s.buildings.count = 60;
@@ -233,7 +233,7 @@ fn projected_utm_dem_scene_hits_the_interpolated_dem() {
     // The HELIOS++ Heidelberg DEM: UTM 32N, 25 m cells, 34–581 m.
     let mut s = small();
     s.terrain.kind = TerrainKind::Geotiff;
-    s.terrain.path = Some(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/helios/dem_hd.tif").into());
+    s.terrain.path = Some(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/helios/dem_hd.tif").into());
     s.buildings.count = 3;
     let (sim, records) = run(&s);
     let [lat, lon] = sim.scenario.terrain.origin.unwrap();

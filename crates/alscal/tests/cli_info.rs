@@ -1,5 +1,5 @@
-//! `alscal info` on every shared file, checked against what the files' sources state
-//! (shared/data/README.md, PDAL's and leeward's tests) and, for LAS, against laspy's reading
+//! `alscal info` on every real file of tests/data, checked against what the files' sources state
+//! (tests/data/README.md, PDAL's and leeward's tests) and, for LAS, against laspy's reading
 //! (tests/data/las/laspy_points.csv).
 
 use serde_json::Value;
@@ -178,7 +178,7 @@ fn smrmsg_files_are_described() {
 fn geotiff_dems_are_described_as_their_sources_state() {
     // README: 333×218 float32, geographic, about 10 m cells, origin (−87.509, 39.432), heights
     // 138–168 m, nodata −999999.
-    let v = info("../shared/data/dem/dem-hills.tiff");
+    let v = info("tests/data/dem/dem-hills.tiff");
     assert_eq!((v["columns"].as_u64(), v["rows"].as_u64()), (Some(333), Some(218)));
     assert!(v["crs"]["type"].as_str().unwrap().starts_with("geographic"));
     assert!((v["origin"][0].as_f64().unwrap() + 87.509).abs() < 1e-3);
@@ -187,7 +187,7 @@ fn geotiff_dems_are_described_as_their_sources_state() {
     assert!(h[0].as_f64().unwrap() >= 138.0 && h[1].as_f64().unwrap() <= 169.0);
     assert!(v["nodata_cells"].as_u64().unwrap() > 0);
     // README: 1041×713, 25 m cells, UTM 32N (EPSG:32632), 26.0 × 17.8 km, heights 34–581 m.
-    let v = info("../shared/data/helios/dem_hd.tif");
+    let v = info("tests/data/helios/dem_hd.tif");
     assert_eq!((v["columns"].as_u64(), v["rows"].as_u64()), (Some(1041), Some(713)));
     assert_eq!(v["crs"]["epsg"], 32632);
     assert_eq!(v["cell_size"][0], 25.0);

@@ -1,12 +1,13 @@
-//! The two shared real DEMs read as the data README states, and a write/read round trip.
+//! The two real DEMs of tests/data (dem/ and helios/) read as tests/data/README.md describes them:
+//! size, CRS, cell size, extent, height range and nodata; and a GeoTIFF write/read round trip.
 
 use alscal_dem::geotiff::{read_geotiff, write_geotiff};
 use alscal_dem::{Crs, Dem, GeoTransform, Georeference, Grid};
 use std::path::PathBuf;
 
-fn shared(rel: &str) -> PathBuf {
+fn data(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
+        .join("../../tests/data")
         .join(rel)
 }
 
@@ -14,7 +15,7 @@ fn shared(rel: &str) -> PathBuf {
 fn dem_hills_geographic_float32_with_nodata() {
     // README: 333×218 float32, geographic, about 10 m cells, origin (−87.509, 39.432),
     // heights 138–168 m, nodata −999999.
-    let dem = read_geotiff(shared("dem/dem-hills.tiff")).unwrap();
+    let dem = read_geotiff(data("dem/dem-hills.tiff")).unwrap();
     assert_eq!((dem.grid.width(), dem.grid.height()), (333, 218));
     assert!(matches!(dem.georeference.crs, Crs::Geographic { .. }));
     let t = dem.georeference.transform;
@@ -45,7 +46,7 @@ fn dem_hills_geographic_float32_with_nodata() {
 #[test]
 fn helios_dem_projected_utm32n() {
     // README: 1041×713 float, 25 m cells, UTM 32N (EPSG:32632), 26.0 × 17.8 km, heights 34–581 m.
-    let dem = read_geotiff(shared("helios/dem_hd.tif")).unwrap();
+    let dem = read_geotiff(data("helios/dem_hd.tif")).unwrap();
     assert_eq!((dem.grid.width(), dem.grid.height()), (1041, 713));
     assert_eq!(dem.georeference.crs, Crs::Projected { epsg: 32632 });
     let t = dem.georeference.transform;
