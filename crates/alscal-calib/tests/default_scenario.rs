@@ -1,8 +1,9 @@
-//! Calibration of the simulator's default scenario, unchanged (issue 6, "It must show", first
-//! bullet): issue 6's injected errors (boresight 0.2/−0.15/0.25°, scanner lever arm 5/−8/4 cm, range
-//! bias 5 cm, scan-angle offset 0.03°), its PPK-like navigation noise (white plus slow
-//! Gauss–Markov parts), the scanner noise, and its surveyed control (`control.csv`). The simulator
-//! (alscal-sim) is an independent implementation of the survey, so this checks the chain end to end.
+//! Calibration of the simulator's default scenario, unchanged: the survey `alscal demo` runs, with
+//! its injected errors (boresight 0.2/−0.15/0.25°, scanner lever arm 5/−8/4 cm, range bias 5 cm,
+//! scan-angle offset 0.03°), its PPK-like navigation noise (white plus slow Gauss–Markov parts), the
+//! scanner noise, and its surveyed control (`control.csv`). This is the calibration's acceptance
+//! test. The simulator (alscal-sim) is an independent implementation of the survey, so this checks
+//! the chain end to end.
 //!
 //! The truth of each estimate is the combination of `truth.toml`'s values that the estimated
 //! parameter stands for (MODEL.md section 7); for the navigation errors (`ins_attitude`,
@@ -42,14 +43,14 @@ impl PulseSink for Recorded {
 
 struct Outcome {
     cal: Calibration,
-    /// (name, estimate, truth, σ, issue 6 tolerance)
+    /// (name, estimate, truth, σ, acceptance tolerance)
     rows: Vec<(String, f64, f64, f64, Option<f64>)>,
     after: Discrepancies,
     before: Discrepancies,
     ideal: Discrepancies,
 }
 
-/// Issue 6's tolerance of an estimated parameter (possibly combined): 0.002° for the rotations
+/// The acceptance tolerance of an estimated parameter (possibly combined): 0.002° for the rotations
 /// about the scan axis, the scanner's y axis and the vertical; 1 cm for the range bias and the
 /// horizontal lever arms.
 fn tolerance(members: &[(String, f64)]) -> Option<f64> {
@@ -138,7 +139,7 @@ fn row(o: &Outcome, p: Param) -> &(String, f64, f64, f64, Option<f64>) {
     &o.rows[i]
 }
 
-/// Issue 6's first bullet on the default scenario (the navigation errors estimated as random
+/// The acceptance criteria on the default scenario (the navigation errors estimated as random
 /// effects under the navigation error model; σ checked by Monte Carlo in
 /// `navigation_covariance.rs` and `scripts/calibration_monte_carlo.py`). Asserted:
 /// - every estimate within 3σ of its truth;
@@ -179,10 +180,10 @@ fn default_scenario_is_calibrated_from_the_strips_and_control() {
 }
 
 /// The default scenario with every noise off (the control keeps its 1 cm survey noise): the
-/// control must still pull the strips. Without noise the robust scale σ̂ is about a millimetre;
-/// control planes started at their surveyed offset, which the strips missed by more than Tukey's
-/// cut, so their points got weight zero and never pulled: `gnss_bias_ned.n` came out 17 cm off
-/// (−25σ) and the control RMS 5.6 cm against 2.3 cm with the true system (`initial_planes`).
+/// control must still pull the strips. Without noise the robust scale σ̂ is about a millimetre, so
+/// a control plane that the strips miss by more than Tukey's cut would get weight zero and never
+/// pull; control planes therefore start where the strips' points on them are, and their priors
+/// pull the strips (`initial_planes`). Asserted against the true system's control residuals.
 #[test]
 fn noise_free_strips_are_pulled_to_the_control() {
     let s = Scenario {

@@ -1,9 +1,9 @@
-//! `--params auto` on flat ground flown in one direction (issue 6: an unobservable design is
-//! detected and reported). The level-flight merge of boresight yaw with the INS heading error
-//! gives the roll unknown a tilt part `−sin p̄ · ins_attitude.d`; a later pass once took that roll
-//! unknown for the heading error's pair and merged yaw *and roll* into one "rotation" (6° off,
-//! 57σ, on the 1.8 M-pulse version of this design). Roll and yaw must stay apart, and what cannot
-//! be separated must be said.
+//! `--params auto` on flat ground flown in one direction: an unobservable design is detected and
+//! reported. The level-flight merge of boresight yaw with the INS heading error gives the roll
+//! unknown a tilt part `−sin p̄ · ins_attitude.d`, so the roll unknown also involves the heading
+//! error; it must not be taken for the heading error's level-flight partner, which would merge yaw
+//! *and roll* into one "rotation" degrees off. Roll and yaw must stay apart, and what cannot be
+//! separated must be said.
 
 mod common;
 

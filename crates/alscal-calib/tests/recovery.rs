@@ -1,6 +1,7 @@
 //! Calibration against known truth: synthetic surveys (ray-cast exactly with the true system,
-//! `alscal_calib::synthetic`, independent of the adjustment) with injected errors of the sizes of
-//! issue 6, two different scenes and flight plans, and an unobservable design.
+//! `alscal_calib::synthetic`, independent of the adjustment) with injected errors of an
+//! uncalibrated installation (boresight 0.12–0.28°, scanner lever arm 4–8 cm, range bias 5 cm,
+//! scan-angle offset 0.03°), two different scenes and flight plans, and an unobservable design.
 
 use alscal_calib::adjust::{calibrate, Calibration, Estimate, Settings};
 use alscal_calib::error::CalibError;
@@ -69,9 +70,9 @@ fn check_within_3_sigma(cal: &Calibration, truth: &SystemModel) {
     }
 }
 
-/// The tolerances of issue 6 on the combined rotations, range bias and horizontal lever arms, and
-/// the strip-to-strip height RMS at the noise level.
-fn check_issue_tolerances(survey: &Survey, cal: &Calibration, truth: &SystemModel, start: &SystemModel) {
+/// The calibration's acceptance tolerances on the combined rotations, range bias and horizontal
+/// lever arms, and the strip-to-strip height RMS at the noise level.
+fn check_acceptance_tolerances(survey: &Survey, cal: &Calibration, truth: &SystemModel, start: &SystemModel) {
     for (p, tol) in [
         (Param::BoresightRoll, 0.002), // deg: rotation about the scan axis (with scan_angle_offset)
         (Param::BoresightPitch, 0.002), // deg: about the scanner's y axis (with scan_plane_tilt)
@@ -154,7 +155,7 @@ fn auto_calibration_recovers_injected_errors_over_flat_ground_and_gable_roofs() 
     assert!(sel.excluded.iter().any(|e| e.name == "gnss_bias_ned.d"));
     assert!(sel.excluded.iter().all(|e| !e.reason.is_empty()));
     check_within_3_sigma(&cal, &truth);
-    check_issue_tolerances(&survey, &cal, &truth, &start);
+    check_acceptance_tolerances(&survey, &cal, &truth, &start);
 }
 
 #[test]
@@ -244,7 +245,7 @@ fn listed_parameters_are_recovered_over_faceted_terrain_with_another_flight_plan
         "roll/offset and pitch/tilt are one parameter each"
     );
     check_within_3_sigma(&cal, &truth);
-    check_issue_tolerances(&survey, &cal, &truth, &start);
+    check_acceptance_tolerances(&survey, &cal, &truth, &start);
     // The combined parameter's estimate went to the first member asked for; the other kept its
     // starting value (no invented split).
     assert_eq!(

@@ -1,11 +1,11 @@
 //! The cluster-robust σ on a small design (7 strips of about 12 s, 20 kHz, white GNSS, INS and
-//! range noise): planes seen by few 2 s blocks absorbed part of each block's GNSS error, and the
-//! σ were optimistic (RMS of error/σ 1.73 over these 20 estimates). With the planes' cluster
-//! jackknife (docs/calibration.md, "leave-cluster-out planes") it is 1.37, and 1.34 with the system
-//! unknowns' jackknife (CR3) as well: just under the 1.37 that honest σ stay under with 99 %
-//! probability for 20 estimates (√(χ²₂₀,₀.₉₉/20)), with one term at 3.6σ (Limits). The bound 1.6
-//! lies between the uncorrected and the corrected states, so the test guards the correction without
-//! claiming that the σ are honest here.
+//! range noise), where planes are seen by few 2 s blocks: a plane's fit absorbs part of each
+//! block's GNSS error, and with residuals at the joint fit the σ are optimistic (RMS of error/σ
+//! 1.73 over these 20 estimates). With the planes' cluster jackknife (docs/calibration.md,
+//! "leave-cluster-out planes") and the system unknowns' (CR3) it is 1.34: just under the 1.37 that
+//! honest σ stay under with 99 % probability for 20 estimates (√(χ²₂₀,₀.₉₉/20)), with one term at
+//! 3.6σ (docs/calibration.md, Limits). The bound 1.6 lies between the two, so the test guards the
+//! correction without claiming that the σ are honest here.
 
 mod common;
 

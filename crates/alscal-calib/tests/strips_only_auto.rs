@@ -2,15 +2,15 @@
 //! the default scenario's plan at 10 kHz, seed 2, simulated by alscal-sim (an independent
 //! implementation of the survey).
 //!
-//! The auto choice's re-selection judges with the random-effects normal matrix at the solution.
-//! It linearised there with Tukey's weights, at residuals between the random-effects system and
-//! the least-squares planes. Without control the vertical offset is weak and that step is large,
-//! so many observations fell past the cut (weight zero). The matrix then had negative variances, every
-//! candidate after the first looked "not determined", and the calibration kept the rotation about
-//! the scan axis alone: it did not converge, and boresight pitch and yaw, the lever arms and the
-//! range bias were not estimated (height RMS 0.26 m against 0.03 m). Which way it went changed from
-//! run to run with the order of the parallel sums. It now linearises with equal weights
-//! (docs/calibration.md, *Parameters: which, and merged*).
+//! The auto choice's re-selection judges with the random-effects normal matrix at the solution,
+//! linearised with equal weights (docs/calibration.md, *Parameters: which, and merged*). The
+//! residuals there lie between the random-effects system and the least-squares planes; without
+//! control the vertical offset is weak and that step is large, so robust weights would cut many
+//! observations and could leave a matrix with negative variances, in which every candidate after
+//! the first looks "not determined". Asserted: the random-effects estimator is used, the
+//! calibration converges, every calibration target (the boresight rotations, the horizontal lever
+//! arms, the range bias) is estimated and within its tolerance, and the strips fit (height RMS
+//! under 5 cm).
 
 mod common;
 

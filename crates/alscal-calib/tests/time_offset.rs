@@ -3,8 +3,9 @@
 //! the noise (0.002° at 200 Hz: 0.6°/s), which is correlated with the noise of the point itself, and
 //! the adjustment is biased (errors in variables), most for a polygon scanner, whose lines all
 //! sweep the same way. The rate over ±0.05 s between other epochs (`Trajectory::rate_over`) is
-//! free of it. Before: −7.5σ on the time offset and +4.5σ on the along-track lever arm on a polygon
-//! version of the default scenario (docs/calibration.md).
+//! free of it (docs/calibration.md, *The time offset's derivative*). The test compares the same
+//! survey with and without the attitude noise: the noise may move the time offset only by its σ,
+//! and may not make it look better determined.
 
 mod common;
 

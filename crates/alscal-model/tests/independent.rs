@@ -4,7 +4,7 @@
 //! by nalgebra's `UnitQuaternion::slerp` (not the crate's own), geodetic → ECEF and the NED
 //! axes from the ellipsoid normal written out again.
 //!
-//! Random cases per the foundation issue: every error parameter non-zero, ranges 50 m–6 km,
+//! Random cases over what the model must handle: every error parameter non-zero, ranges 50 m–6 km,
 //! scan angles ±75°, latitudes from the equator to 89°, headings crossing north, non-zero
 //! lever arms and mounting, both trajectory references.
 

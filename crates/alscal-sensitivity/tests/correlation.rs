@@ -1,4 +1,4 @@
-//! The known-answer correlation test of issue 3: over flat ground from one altitude with a narrow
+//! A known-answer correlation test: over flat ground from one altitude with a narrow
 //! field of view, a vertical GNSS bias and a range bias are nearly collinear; a wide field of view
 //! or sloped roofs separate them, as geometry says (the range bias acts along the beam).
 

@@ -1,6 +1,7 @@
-//! Issue 7 on real data: the leeward flight (tests/data/leeward: gadomski/leeward's `data/`, MIT),
-//! per-point horizontal and vertical uncertainty with the standard deviations of its `config.toml`,
-//! compared with leeward's own TPU model (docs/uncertainty.md, "The leeward comparison").
+//! Per-point uncertainty on real data: the leeward flight (tests/data/leeward: gadomski/leeward's
+//! `data/`, MIT), per-point horizontal and vertical uncertainty with the standard deviations of its
+//! `config.toml`, compared with leeward's own TPU model (docs/validation/uncertainty.md, "alscal's
+//! TPU agrees with leeward's once the model differences are removed").
 //!
 //! leeward's tests state no TPU numbers (its `uncertainty` test only calls the function), so its
 //! result is recomputed here from its equations, written out independently of alscal's Jacobian:

@@ -1,4 +1,4 @@
-//! `alscal georef` end to end: outputs, and every bad input of the foundation issue giving a
+//! `alscal georef` end to end: outputs, and every kind of bad input giving a
 //! one-line error naming the file and record, a non-zero exit, no panic and no output left.
 
 use std::path::{Path, PathBuf};

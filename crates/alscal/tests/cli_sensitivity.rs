@@ -1,4 +1,4 @@
-//! `alscal sensitivity` end to end: the outputs of issue 3 (names, headers, contents), per-point
+//! `alscal sensitivity` end to end: its outputs (names, headers, contents), per-point
 //! displacements against an independent evaluation of the equation, design mode, and bad input
 //! giving a one-line error naming the file, a non-zero exit and no output left behind.
 
@@ -259,7 +259,7 @@ fn bad_input_is_a_one_line_error_naming_the_file_with_no_output_left() {
 }
 
 #[test]
-fn the_issue_example_runs_as_written_with_a_default_output_directory() {
+fn the_readme_design_example_runs_as_written_with_a_default_output_directory() {
     // `alscal sensitivity --flying-height 1000 --speed 60 --fov 60`, thinned for the test.
     let dir = tempfile::tempdir().unwrap();
     let out = alscal()

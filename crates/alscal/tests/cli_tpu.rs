@@ -1,4 +1,4 @@
-//! `alscal tpu` end to end (issue 7): the leeward flight from LAS, measurements from CSV with an
+//! `alscal tpu` end to end: the leeward flight from LAS, measurements from CSV with an
 //! independent check of the numbers, Monte Carlo, determinism, and bad inputs giving an error
 //! naming the file and the problem, a non-zero exit and no output left.
 
