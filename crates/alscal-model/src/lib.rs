@@ -58,6 +58,7 @@ pub mod error;
 pub mod frames;
 pub mod geodesy;
 pub mod georef;
+pub mod identities;
 pub mod inverse;
 pub mod jacobian;
 pub mod params;

@@ -14,24 +14,16 @@
 //!
 //! # Parameters the equations make identical (MODEL.md section 7)
 //!
-//! These are merged into one combined parameter before anything else, never offered twice:
-//!
-//! - `boresight.roll` and `scan_angle_offset` when the mounting keeps the scanner's x axis along
-//!   the body's (`R_LN e_x = ±e_x`) and every pulse lies in the scan plane (along-track angle
-//!   β = 0): the combination `boresight.roll ∓ scan_angle_offset`. With β ≠ 0 (a Palmer scanner)
-//!   the offset turns the beam about the scanner's x axis *before* `R_y(ε + β)`, the roll after
-//!   it: they differ by a rotation of about `Δα·β` about the scanner's z axis (docs/model.md, "The
-//!   along-track angle"), so they are not merged and the design decides;
-//! - `boresight.pitch` and `scan_plane_tilt` when `R_LN e_y = ±e_y`: `boresight.pitch ± scan_plane_tilt`;
-//! - `lever_arm_scanner` and `lever_arm_antenna`: they enter the equation only as `Δa_L − Δa_G`
-//!   (for an IMU trajectory, MODEL.md section 7; the model's equation treats an antenna trajectory
-//!   the same way), three combined components `lever_arm_scanner.x-lever_arm_antenna.x` etc.
+//! These are merged into one combined parameter before anything else, never offered twice: the
+//! candidates are the groups of [`alscal_model::identities::exact_groups`] (boresight roll with the
+//! scan-angle offset and boresight pitch with the scan-plane tilt, as the mounting allows; the lever
+//! arms as their difference `Δa_L − Δa_G`).
 //!
 //! A combined parameter's column is its first member's, its typical size the root sum of squares of
 //! its members'. Other dependencies (in level flight a vertical lever arm and `gnss_bias_ned.d`,
-//! `boresight.yaw` and `ins_attitude.d`) depend on the design; they are found numerically as the
-//! near-zero eigenvalues of the normal matrix scaled to unit diagonal, and reported with the
-//! parameters that make them up.
+//! `boresight.yaw` and `ins_attitude.d`: [`alscal_model::identities::LEVEL_FLIGHT_PAIRS`]) depend
+//! on the design; they are found numerically as the near-zero eigenvalues of the normal matrix
+//! scaled to unit diagonal, and reported with the parameters that make them up.
 //!
 //! # The recommendation procedure
 //!
@@ -62,6 +54,7 @@ use crate::error::SensitivityError;
 use alscal_model::frames::{Ecef, Vector};
 use alscal_model::geodesy::{geodetic_to_ecef, r_ecef_enu, Geodetic};
 use alscal_model::georef::Georeferencer;
+use alscal_model::identities::exact_groups;
 use alscal_model::jacobian::JacobianEvaluator;
 use alscal_model::params::{Param, N_PARAMS};
 use alscal_model::system::SystemModel;
@@ -651,65 +644,18 @@ const DEPENDENCY_EIGENVALUE: f64 = 1e-8;
 /// merged. `along_track`: some pulse has an along-track angle β ≠ 0, so the scan-angle offset is
 /// not a boresight roll (module documentation).
 pub fn candidates(system: &SystemModel, typical: &[f64; N_PARAMS], along_track: bool) -> Vec<Candidate> {
-    let r_ln = system.mounting.matrix();
-    let mut merged: [Option<(Param, f64, String)>; N_PARAMS] = Default::default();
-    // R_LN e_x = ±e_x and β = 0: scan_angle_offset is −(±1) times boresight.roll.
-    if !along_track && (r_ln[(0, 0)].abs() - 1.0).abs() < 1e-12 {
-        let s = r_ln[(0, 0)].signum();
-        merged[Param::ScanAngleOffset.index()] = Some((
-            Param::BoresightRoll,
-            -s,
-            "the scanner's x axis is along the body's: a scan-angle offset is a boresight roll (MODEL.md section 7)"
-                .into(),
-        ));
-    }
-    if (r_ln[(1, 1)].abs() - 1.0).abs() < 1e-12 {
-        let s = r_ln[(1, 1)].signum();
-        merged[Param::ScanPlaneTilt.index()] = Some((
-            Param::BoresightPitch,
-            s,
-            "the scanner's y axis is along the body's: a scan-plane tilt is a boresight pitch (MODEL.md section 7)"
-                .into(),
-        ));
-    }
-    for k in 0..3 {
-        merged[Param::LeverArmAntennaX.index() + k] = Some((
-            Param::ALL[Param::LeverArmScannerX.index() + k],
-            -1.0,
-            "the lever arms enter only as their difference Δa_L − Δa_G (MODEL.md section 7)".into(),
-        ));
-    }
-    let mut out: Vec<Candidate> = Vec::new();
-    for p in Param::ALL {
-        if merged[p.index()].is_some() {
-            continue;
-        }
-        let mut members = vec![(p.name().to_string(), 1.0)];
-        let mut name = p.name().to_string();
-        let mut t2 = typical[p.index()].powi(2);
-        let mut because = None;
-        for q in Param::ALL {
-            if let Some((rep, coeff, why)) = &merged[q.index()] {
-                if *rep == p {
-                    members.push((q.name().to_string(), *coeff));
-                    name.push(if *coeff > 0.0 { '+' } else { '-' });
-                    name.push_str(q.name());
-                    t2 += typical[q.index()].powi(2);
-                    because = Some(why.clone());
-                }
-            }
-        }
-        out.push(Candidate {
-            name,
-            members,
-            unit: p.unit().symbol().to_string(),
-            typical: t2.sqrt(),
+    exact_groups(system, along_track)
+        .into_iter()
+        .map(|g| Candidate {
+            typical: g.typical(typical),
+            members: g.members.iter().map(|(p, c)| (p.name().to_string(), *c)).collect(),
+            unit: g.representative().unit().symbol().to_string(),
             sensitivity: 0.0,
-            merged_because: because,
-            representative: p,
-        });
-    }
-    out
+            merged_because: g.merged_because.map(str::to_string),
+            representative: g.representative(),
+            name: g.name,
+        })
+        .collect()
 }
 
 /// Runs the correlation analysis and the recommendation procedure on a design's normal matrix.
