@@ -1,5 +1,6 @@
 //! The crate's error type.
 
+use alscal_design::DesignError;
 use alscal_model::ModelError;
 use std::path::PathBuf;
 use thiserror::Error;
@@ -24,14 +25,9 @@ pub enum SensitivityError {
         /// What is wrong, naming the key.
         message: String,
     },
-    /// The calibration-design TOML is malformed or has an unknown key.
-    #[error("calibration design{}: {message}", path.as_ref().map(|p| format!(" {}", p.display())).unwrap_or_default())]
-    Design {
-        /// The file, when read from one.
-        path: Option<PathBuf>,
-        /// What is wrong.
-        message: String,
-    },
+    /// A nominal strip or calibration design is invalid, or its normal matrix cannot be built.
+    #[error(transparent)]
+    Design(#[from] DesignError),
     /// A measurement could not be evaluated (outside the trajectory, not finite).
     #[error("measurement {index} (time {time:.6} s): {source}")]
     Measurement {
@@ -41,16 +37,6 @@ pub enum SensitivityError {
         time: f64,
         /// The model's error.
         source: ModelError,
-    },
-    /// A nominal-design parameter is out of range.
-    #[error("design parameter {name} = {value}: {reason}")]
-    BadDesignParameter {
-        /// The parameter (`flying_height`, `fov`, ...).
-        name: &'static str,
-        /// Its value.
-        value: f64,
-        /// Why it is rejected.
-        reason: &'static str,
     },
     /// The analysis was given no points.
     #[error("no measurements to analyse")]

@@ -1,10 +1,11 @@
-//! # alscal-sensitivity: which errors matter, and which a calibration can estimate
+//! # alscal-sensitivity: which errors matter
 //!
 //! The seed's central result (its section 4 and Table 5) is a list of formulas for how each
 //! systematic error moves a ground point, and its conclusion is that a calibration should estimate
 //! the parameters with **large sensitivity and low correlation**. The seed never evaluates the
-//! formulas over a survey and gives no procedure for the choice; this crate does both
-//! (MODEL.md sections 5 to 7, `docs/sensitivity.md`).
+//! formulas over a survey; this crate does, over a survey or a nominal strip (MODEL.md section 5,
+//! `docs/sensitivity.md`), and reports them with the design analysis that makes the choice
+//! ([`alscal_design`], MODEL.md sections 6 and 7).
 //!
 //! - [`kernel`]: per point, the exact displacement `P*(p_typ) − P` and the first-order one
 //!   `J p_typ` of every parameter component, in east/north/up at the point;
@@ -12,16 +13,17 @@
 //!   and first-order, over all points and per strip; profile against scan angle; ranking by 3D
 //!   RMS), streamed in chunks and evaluated in parallel;
 //! - [`budget`]: the typical values (the seed's Table 4 by default) and their TOML file;
-//! - [`design`]: nominal strips that need no files (flying height, speed, field of view, pulse and
-//!   scan rates) and sweeps over flying height;
-//! - [`correlation`]: the normal matrix of a calibration design (point-to-plane observations on
-//!   planar patches, control points), correlation matrix, singular values, condition number, the
-//!   exact identities of MODEL.md section 7 merged, and a documented recommendation procedure;
-//! - [`report`] and [`svg`]: JSON, CSV, Markdown and a self-contained HTML report with inline SVG.
+//! - [`survey`]: the nominal strip that stands for a survey, for its default calibration design;
+//! - [`report`] and [`svg`]: JSON, CSV, Markdown and a self-contained HTML report with inline SVG
+//!   (with sweeps over flying height and scan angle of a nominal strip).
+//!
+//! Nominal strips, calibration designs and the correlation analysis that recommends the
+//! parameters to estimate are in [`alscal_design`].
 //!
 //! ```
 //! use alscal_model::prelude::*;
-//! use alscal_sensitivity::{analysis::analyse, budget::ErrorBudget, design::NominalStrip};
+//! use alscal_design::NominalStrip;
+//! use alscal_sensitivity::{analysis::analyse, budget::ErrorBudget};
 //!
 //! // A short strip 1000 m above flat ground, ±30°, thinned for the example.
 //! let strip = NominalStrip { pulse_rate: 2000.0, scan_rate: 20.0, length: 60.0, ..Default::default() };
@@ -38,13 +40,25 @@
 
 pub mod analysis;
 pub mod budget;
-pub mod correlation;
-pub mod design;
 pub mod error;
 pub mod kernel;
 pub mod report;
 pub mod seed;
 pub mod stats;
+pub mod survey;
 pub mod svg;
 
 pub use error::SensitivityError;
+
+/// The design analysis at its former path, for crates not yet switched to [`alscal_design`].
+#[doc(hidden)]
+pub mod correlation {
+    pub use alscal_design::correlation::*;
+    pub use alscal_design::site::*;
+}
+
+/// Nominal strips at their former path, for crates not yet switched to [`alscal_design`].
+#[doc(hidden)]
+pub mod design {
+    pub use alscal_design::strip::*;
+}

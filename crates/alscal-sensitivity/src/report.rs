@@ -6,10 +6,10 @@
 
 use crate::analysis::{ParameterSummary, SensitivityReport};
 use crate::budget::ErrorBudget;
-use crate::correlation::CorrelationReport;
-use crate::design::NominalStrip;
 use crate::error::SensitivityError;
 use crate::svg;
+use alscal_design::CorrelationReport;
+use alscal_design::NominalStrip;
 use alscal_model::geodesy::{geodetic_to_ecef, r_ecef_enu, Geodetic};
 use alscal_model::params::{Param, N_PARAMS};
 use serde::Serialize;
@@ -487,7 +487,7 @@ pub fn html(
             );
         }
         h.push_str("</table>");
-        let merged: Vec<&crate::correlation::Candidate> =
+        let merged: Vec<&alscal_design::correlation::Candidate> =
             c.candidates.iter().filter(|x| x.merged_because.is_some()).collect();
         if !merged.is_empty() {
             h.push_str("<h3>Merged (identical in the equations)</h3><ul>");
@@ -533,7 +533,7 @@ pub fn scan_angle_sweep(
     for i in 0..=n {
         let deg = -half + step_deg * i as f64;
         let alpha = deg.to_radians();
-        let range = crate::design::range_to_height(
+        let range = alscal_design::strip::range_to_height(
             &geo,
             &pose,
             alpha,

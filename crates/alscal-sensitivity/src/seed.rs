@@ -4,10 +4,10 @@
 //! regenerates it and fails when the committed file differs.
 
 use crate::budget::ErrorBudget;
-use crate::correlation::{analyse_design, CalibrationDesign};
-use crate::design::NominalStrip;
 use crate::error::SensitivityError;
 use crate::report::{design_mode, markdown};
+use alscal_design::NominalStrip;
+use alscal_design::{analyse_design, CalibrationDesign};
 use alscal_model::system::SystemModel;
 use std::fmt::Write as _;
 

@@ -1,6 +1,7 @@
 //! `alscal sensitivity`: which errors matter over a survey (or a nominal strip), and which a
 //! calibration can estimate (issue 3; the seed's section 4 and Table 5; docs/sensitivity.md).
 
+use alscal_design::{analyse_design, CalibrationDesign, CorrelationReport, NominalStrip};
 use alscal_formats::atomic::AtomicFile;
 use alscal_formats::measurements::{MeasurementReader, MeasurementRecord};
 use alscal_formats::system::read_system;
@@ -8,10 +9,9 @@ use alscal_formats::trajectory::read_trajectory;
 use alscal_model::prelude::*;
 use alscal_sensitivity::analysis::SensitivityAnalysis;
 use alscal_sensitivity::budget::ErrorBudget;
-use alscal_sensitivity::correlation::{analyse_design, CalibrationDesign, CorrelationReport};
-use alscal_sensitivity::design::NominalStrip;
 use alscal_sensitivity::kernel::PointDisplacements;
 use alscal_sensitivity::report::{self, DesignInfo};
+use alscal_sensitivity::survey::SurveyGeometry;
 use alscal_sensitivity::SensitivityError;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -380,70 +380,4 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         eprintln!("-> {}", a.output.display());
     }
     Ok(())
-}
-
-/// Flying height, field of view and speed of a survey, for its default calibration design.
-#[derive(Default)]
-struct SurveyGeometry {
-    heights: Vec<f64>,
-    max_angle: f64,
-}
-
-impl SurveyGeometry {
-    fn add(&mut self, ms: &[Measurement]) {
-        // A thin sample is enough for a median.
-        for m in ms.iter().step_by(97) {
-            if m.range.is_finite() && m.scan_angle.is_finite() {
-                self.heights.push(m.range * m.scan_angle.cos());
-            }
-        }
-        for m in ms {
-            if m.scan_angle.is_finite() {
-                self.max_angle = self.max_angle.max(m.scan_angle.abs());
-            }
-        }
-    }
-    fn nominal(
-        &mut self,
-        trajectory: &Trajectory,
-        report: &alscal_sensitivity::analysis::SensitivityReport,
-    ) -> NominalStrip {
-        self.heights.sort_by(|a, b| a.total_cmp(b));
-        let h = self
-            .heights
-            .get(self.heights.len() / 2)
-            .copied()
-            .unwrap_or(1000.0)
-            .clamp(50.0, 10_000.0);
-        let fov = (2.0 * self.max_angle.to_degrees()).clamp(2.0, 120.0);
-        let s = trajectory.samples();
-        let (a, b) = (s[0], s[s.len() - 1]);
-        // Mean ground speed: the path length over the time (strips flown back and forth included).
-        let dist = s
-            .windows(2)
-            .map(|w| {
-                let p = Geodetic::new(w[0].lat, w[0].lon, w[0].height).to_ecef();
-                let q = Geodetic::new(w[1].lat, w[1].lon, w[1].height).to_ecef();
-                (p - q).norm()
-            })
-            .sum::<f64>()
-            .max(1.0);
-        let speed = (dist / (b.time - a.time)).clamp(5.0, 300.0);
-        let (lat, lon) = report
-            .map
-            .first()
-            .map(|m| (m.lat, m.lon))
-            .unwrap_or((a.lat.to_degrees(), a.lon.to_degrees()));
-        let mut ground: Vec<f64> = report.map.iter().map(|m| m.height).collect();
-        ground.sort_by(|x, y| x.total_cmp(y));
-        NominalStrip {
-            flying_height: h,
-            fov,
-            speed,
-            lat,
-            lon,
-            ground_height: ground.get(ground.len() / 2).copied().unwrap_or(0.0),
-            ..Default::default()
-        }
-    }
 }

@@ -1,16 +1,17 @@
-//! Design mode: nominal flights that need no files, so a system can be explored before it flies.
+//! Nominal strips: flights that need no files, so a system or a calibration design can be
+//! explored before it flies.
 //!
 //! A [`NominalStrip`] is a straight, level strip at constant speed and heading over flat ground
 //! (the WGS84 ellipsoid raised to `ground_height`), scanned by an oscillating mirror: the scan
 //! angle runs linearly from `−FOV/2` to `+FOV/2` and back, one scan line per `1/scan_rate`
 //! seconds, one pulse per `1/pulse_rate` seconds. Each pulse's range is found by intersecting the
 //! system's beam (its mounting, lever arms and current errors included) with the ground by Newton
-//! iteration on the ellipsoidal height; a sweep repeats the analysis over flying heights.
+//! iteration on the ellipsoidal height.
 //!
 //! The strip is centred on (`lat`, `lon`) and offset `cross_offset` metres to the right of that
 //! point's line along the heading. Positions are those of the IMU (the trajectory reference point).
 
-use crate::error::SensitivityError;
+use crate::error::DesignError;
 use alscal_model::frames::{Ecef, Vector};
 use alscal_model::geodesy::{ecef_to_geodetic, prime_vertical_radius, r_ecef_enu, WGS84_E2};
 use alscal_model::georef::{Georeferencer, Measurement};
@@ -71,12 +72,12 @@ impl Default for NominalStrip {
 
 impl NominalStrip {
     /// Checks every value's range.
-    pub fn validate(&self) -> Result<(), SensitivityError> {
+    pub fn validate(&self) -> Result<(), DesignError> {
         let check = |name: &'static str, value: f64, ok: bool, reason: &'static str| {
             if value.is_finite() && ok {
                 Ok(())
             } else {
-                Err(SensitivityError::BadDesignParameter { name, value, reason })
+                Err(DesignError::BadDesignParameter { name, value, reason })
             }
         };
         check(
@@ -151,7 +152,7 @@ impl NominalStrip {
     }
 
     /// The trajectory: epochs every 0.5 s, from 2 s before the first pulse to 2 s after the last.
-    pub fn trajectory(&self) -> Result<Trajectory, SensitivityError> {
+    pub fn trajectory(&self) -> Result<Trajectory, DesignError> {
         self.validate()?;
         let t0 = -TRAJECTORY_MARGIN_S;
         let t1 = self.duration() + TRAJECTORY_MARGIN_S;
@@ -164,7 +165,7 @@ impl NominalStrip {
                 s
             })
             .collect();
-        Trajectory::new(samples).map_err(|e| SensitivityError::BadDesignParameter {
+        Trajectory::new(samples).map_err(|e| DesignError::BadDesignParameter {
             name: "trajectory",
             value: f64::NAN,
             reason: if matches!(e, alscal_model::ModelError::TooFewRecords(_)) {
@@ -192,11 +193,7 @@ impl NominalStrip {
     }
 
     /// The measurements of the strip for `system` (ranges to the flat ground), in time order.
-    pub fn measurements(
-        &self,
-        system: &SystemModel,
-        trajectory: &Trajectory,
-    ) -> Result<Vec<Measurement>, SensitivityError> {
+    pub fn measurements(&self, system: &SystemModel, trajectory: &Trajectory) -> Result<Vec<Measurement>, DesignError> {
         self.validate()?;
         let geo = Georeferencer::new(system);
         let n = self.pulse_count();
@@ -207,7 +204,7 @@ impl NominalStrip {
             let alpha = self.scan_angle(time);
             let pose = trajectory
                 .interpolate_hinted(time + geo.time_offset, &mut hint)
-                .map_err(|source| SensitivityError::Measurement { index: i, time, source })?;
+                .map_err(|source| DesignError::Measurement { index: i, time, source })?;
             let range = range_to_height(&geo, &pose, alpha, self.ground_height, self.flying_height / alpha.cos());
             out.push(Measurement {
                 time,

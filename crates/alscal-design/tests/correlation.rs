@@ -2,10 +2,10 @@
 //! field of view, a vertical GNSS bias and a range bias are nearly collinear; a wide field of view
 //! or sloped roofs separate them, as geometry says (the range bias acts along the beam).
 
+use alscal_design::correlation::{analyse_design, CorrelationReport};
+use alscal_design::site::{CalibrationDesign, Origin, Patch};
+use alscal_design::strip::NominalStrip;
 use alscal_model::prelude::*;
-use alscal_sensitivity::budget::ErrorBudget;
-use alscal_sensitivity::correlation::{analyse_design, CalibrationDesign, CorrelationReport, Origin, Patch};
-use alscal_sensitivity::design::NominalStrip;
 
 fn design(fov: f64, roofs: bool) -> CalibrationDesign {
     let strip = NominalStrip {
@@ -70,7 +70,7 @@ fn design(fov: f64, roofs: bool) -> CalibrationDesign {
 
 fn run(d: &CalibrationDesign) -> CorrelationReport {
     let system = SystemModel::default();
-    let typical = ErrorBudget::seed().typical.0;
+    let typical = ErrorParams::typical().0;
     let normals = d.normal_matrix(&system).unwrap();
     assert!(
         normals.observations > 100,
@@ -169,7 +169,7 @@ fn identical_parameters_are_merged_and_never_both_offered() {
 
 #[test]
 fn control_points_make_horizontal_offsets_estimable_with_a_second_altitude() {
-    use alscal_sensitivity::correlation::ControlPoint;
+    use alscal_design::site::ControlPoint;
     let flat = design(10.0, false);
     let r = run(&flat);
     // Flat ground sees no horizontal shift: the north GNSS bias is not determined at all.
