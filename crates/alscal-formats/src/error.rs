@@ -26,6 +26,15 @@ pub enum FormatError {
         /// What is wrong with it.
         message: String,
     },
+    /// A parameter table (`[errors]`) of the file has an unknown key or a bad value.
+    #[error("{}: {source}", path.display())]
+    Table {
+        /// The file.
+        path: PathBuf,
+        /// The key and what is wrong with it.
+        #[source]
+        source: crate::param_table::ParamTableError,
+    },
     /// The file as a whole is malformed (bad header, truncated, unknown key, ...).
     #[error("{}: {message}", path.display())]
     Invalid {

@@ -3,7 +3,8 @@
 //! - [`sbet`]: Applanix SBET trajectories (read, write); [`smrmsg`]: their SMRMSG accuracy files;
 //! - [`trajectory`]: trajectory CSV and the dispatch between CSV and SBET;
 //! - [`measurements`]: laser measurements as CSV or the `.alsm` binary format;
-//! - [`system`]: the system file (TOML), strict about unknown keys;
+//! - [`system`]: the system file (TOML), strict about unknown keys; [`param_table`]: its
+//!   `[errors]` table, shared with the scenario's and the error budget's tables;
 //! - [`las`]: LAS 1.4 / LAZ output (with extra bytes); [`las_read`]: LAS 1.0–1.4 / LAZ input, any
 //!   point format, streamed; [`crs`]: coordinate systems (output fast path, input from LAS VLRs);
 //! - [`gpstime`]: GPS seconds of the week and adjusted standard GPS time;
@@ -21,6 +22,7 @@ pub mod las;
 pub mod las_read;
 pub mod measurements;
 pub mod navnoise;
+pub mod param_table;
 pub mod sbet;
 pub mod smrmsg;
 pub mod system;

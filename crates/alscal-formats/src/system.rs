@@ -17,13 +17,14 @@
 //! boresight = [0.0, 0.0, 0.0]           # deg: roll, pitch, yaw
 //! ```
 //!
-//! The `[errors]` keys are read from the parameter registry
+//! The `[errors]` table is read by [`ParamTable::Errors`], on the parameter registry
 //! ([`alscal_model::params::ERROR_KEYS`]), so a parameter added there is a key here.
 
 use crate::atomic::write_atomic;
 use crate::error::{FormatError, Result};
+use crate::param_table::ParamTable;
 use alscal_model::frames::Vector;
-use alscal_model::params::{ErrorParams, Param, ERROR_KEYS};
+use alscal_model::params::{Param, ERROR_KEYS};
 use alscal_model::rotation::RollPitchYaw;
 use alscal_model::system::{SystemModel, TrajectoryReference};
 use serde::Deserialize;
@@ -78,18 +79,9 @@ struct Mounting {
     yaw: f64,
 }
 
-fn number(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(f) => Some(*f),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
-    }
-}
-
 /// Parses a system file's text; `path` is used in messages.
 pub fn parse_system(path: &Path, text: &str) -> Result<SystemModel> {
     let file: SystemFile = toml::from_str(text).map_err(|e| FormatError::toml(path, text, &e))?;
-    let bad = |what: String| FormatError::invalid(path, what);
     let finite = |name: &str, v: &[f64]| -> Result<()> {
         if v.iter().all(|x| x.is_finite()) {
             Ok(())
@@ -101,25 +93,12 @@ pub fn parse_system(path: &Path, text: &str) -> Result<SystemModel> {
     finite("lever_arms.antenna", &file.lever_arms.antenna)?;
     let m = &file.mounting;
     finite("mounting", &[m.roll, m.pitch, m.yaw])?;
-    let mut errors = ErrorParams::zero();
-    for (key, value) in &file.errors {
-        let Some((_, comps)) = ERROR_KEYS.iter().find(|(k, _)| k == key) else {
-            let known: Vec<_> = ERROR_KEYS.iter().map(|(k, _)| *k).collect();
-            return Err(bad(format!("unknown key 'errors.{key}' (known: {})", known.join(", "))));
-        };
-        let values: Vec<f64> = match (comps.len(), value) {
-            (1, v) => vec![number(v).ok_or_else(|| bad(format!("errors.{key} must be a number")))?],
-            (3, toml::Value::Array(a)) if a.len() == 3 => a
-                .iter()
-                .map(|v| number(v).ok_or_else(|| bad(format!("errors.{key} must be an array of 3 numbers"))))
-                .collect::<Result<_>>()?,
-            (n, _) => return Err(bad(format!("errors.{key} must be an array of {n} numbers"))),
-        };
-        finite(&format!("errors.{key}"), &values)?;
-        for (p, v) in comps.iter().zip(values) {
-            errors[*p] = v;
-        }
-    }
+    let errors = ParamTable::Errors
+        .parse(&file.errors)
+        .map_err(|source| FormatError::Table {
+            path: path.to_owned(),
+            source,
+        })?;
     Ok(SystemModel {
         reference: match file.trajectory.reference {
             Reference::Imu => TrajectoryReference::Imu,

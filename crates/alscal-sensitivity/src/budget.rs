@@ -16,9 +16,11 @@
 //! Keys are the system file's error keys (a 3-element array for the vector ones) or a single
 //! component's name as it appears in the outputs (`boresight.yaw`, quoted in TOML because of the
 //! dot). A component given both ways takes the component key. Unknown keys, unknown tables,
-//! wrong array lengths and non-finite values are errors that name the key.
+//! wrong array lengths, negative and non-finite values are errors that name the key (the table is
+//! read by [`alscal_formats::param_table::ParamTable::Typical`], the system file's parser).
 
 use crate::error::SensitivityError;
+use alscal_formats::param_table::ParamTable;
 use alscal_model::params::{ErrorParams, Param};
 use serde::Deserialize;
 use std::path::Path;
@@ -71,43 +73,9 @@ impl ErrorBudget {
         let bad = |message: String| SensitivityError::Budget { path: None, message };
         let file: BudgetFile = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
         let mut budget = Self::default();
-        // Whole keys first, then single components, so a component key wins.
-        let mut entries: Vec<(&String, &toml::Value)> = file.typical.iter().collect();
-        entries.sort_by_key(|(k, _)| k.contains('.'));
-        for (key, value) in entries {
-            let Some(components) = Param::components_of(key) else {
-                let known: Vec<&str> = alscal_model::params::ERROR_KEYS.iter().map(|(k, _)| *k).collect();
-                return Err(bad(format!(
-                    "unknown key `typical.{key}` (known: {}, or a component such as `boresight.yaw`)",
-                    known.join(", ")
-                )));
-            };
-            let number = |v: &toml::Value| -> Result<f64, SensitivityError> {
-                let x = match v {
-                    toml::Value::Float(f) => *f,
-                    toml::Value::Integer(i) => *i as f64,
-                    _ => return Err(bad(format!("`typical.{key}` must be a number, got {v}"))),
-                };
-                if !x.is_finite() || x < 0.0 {
-                    return Err(bad(format!("`typical.{key}` must be a finite size >= 0, got {x}")));
-                }
-                Ok(x)
-            };
-            match (components.len(), value) {
-                (1, v) => budget.typical[components[0]] = number(v)?,
-                (3, toml::Value::Array(a)) if a.len() == 3 => {
-                    for (p, v) in components.iter().zip(a) {
-                        budget.typical[*p] = number(v)?;
-                    }
-                }
-                (n, _) => {
-                    return Err(bad(format!(
-                        "`typical.{key}` must be an array of {n} numbers ({})",
-                        components.iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
-                    )))
-                }
-            }
-        }
+        ParamTable::Typical
+            .apply(&file.typical, &mut budget.typical)
+            .map_err(|e| bad(e.to_string()))?;
         Ok(budget)
     }
 

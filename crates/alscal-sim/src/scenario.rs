@@ -7,6 +7,7 @@
 //! `[errors]` with one key injects that error alone. Unknown keys are errors that name the key.
 
 use crate::error::SimError;
+use alscal_formats::param_table::ParamTable;
 use alscal_model::params::{ErrorParams, Param, ERROR_KEYS};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -538,47 +539,14 @@ impl Serialize for ErrorsConfig {
 }
 
 impl<'de> Deserialize<'de> for ErrorsConfig {
+    /// The system file's `[errors]` parser ([`ParamTable::Errors`]): the same keys, units and
+    /// messages.
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        use serde::de::Error;
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum V {
-            Scalar(f64),
-            Vector(Vec<f64>),
-        }
-        let table = std::collections::BTreeMap::<String, V>::deserialize(d)?;
-        let mut e = ErrorParams::zero();
-        for (key, value) in table {
-            let comps = ERROR_KEYS
-                .iter()
-                .find(|(k, _)| *k == key)
-                .map(|(_, c)| *c)
-                .ok_or_else(|| {
-                    let known: Vec<&str> = ERROR_KEYS.iter().map(|(k, _)| *k).collect();
-                    D::Error::custom(format!(
-                        "unknown error key `{key}`, expected one of {}",
-                        known.join(", ")
-                    ))
-                })?;
-            match (comps.len(), value) {
-                (1, V::Scalar(x)) => e[comps[0]] = x,
-                (n, V::Vector(v)) if n > 1 && v.len() == n => {
-                    for (p, x) in comps.iter().zip(v) {
-                        e[*p] = x;
-                    }
-                }
-                (1, V::Vector(_)) => return Err(D::Error::custom(format!("error key `{key}` takes one number"))),
-                (n, _) => {
-                    return Err(D::Error::custom(format!(
-                        "error key `{key}` takes an array of {n} numbers"
-                    )))
-                }
-            }
-        }
-        if let Some(p) = Param::ALL.iter().find(|p| !e[**p].is_finite()) {
-            return Err(D::Error::custom(format!("error `{}` is not finite", p.name())));
-        }
-        Ok(Self(e))
+        let table = toml::Table::deserialize(d)?;
+        ParamTable::Errors
+            .parse(&table)
+            .map(Self)
+            .map_err(serde::de::Error::custom)
     }
 }
 
