@@ -47,6 +47,14 @@ impl Unit {
             Unit::Degree => core::f64::consts::PI / 180.0,
         }
     }
+    /// Factor from SI (metre, ratio, radian, second) to this unit.
+    pub const fn from_si(self) -> f64 {
+        match self {
+            Unit::Metre | Unit::Second => 1.0,
+            Unit::Ppm => 1e6,
+            Unit::Degree => 180.0 / core::f64::consts::PI,
+        }
+    }
 }
 
 /// One scalar component of a systematic error parameter.

@@ -7,7 +7,6 @@
 //! (k-d tree, 12 neighbours) for 200 000 points.
 use alscal_model::prelude::*;
 use alscal_tpu::calibration::CalibrationCovariance;
-use alscal_tpu::model::Footprint;
 use alscal_tpu::{normals, Propagator, SurfaceNormal, UncertaintyModel};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use nalgebra::DMatrix;
@@ -59,24 +58,18 @@ fn setup() -> (SystemModel, Trajectory, Vec<Measurement>, UncertaintyModel) {
         Path::new("bench"),
     )
     .unwrap();
-    let model = UncertaintyModel {
-        gnss_ned: [0.05, 0.05, 0.1],
-        ins_rph: [0.0025 * d, 0.0025 * d, 0.003 * d],
-        range: 0.02,
-        range_scale: 5e-6,
-        scan_angle: 0.001 * d,
-        boresight: [0.001 * d, 0.001 * d, 0.004 * d],
-        lever_arm_scanner: [0.02; 3],
-        lever_arm_antenna: [0.01; 3],
-        time: 1e-5,
-        footprint: Footprint {
-            beam_divergence: 0.25e-3,
-            ..Default::default()
-        },
-        epochs: None,
-        calibration: Some(cal),
-        smrmsg: None,
-    };
+    let mut model = UncertaintyModel::parse(
+        "[gnss]\nnorth = 0.05\neast = 0.05\ndown = 0.1\n\
+         [ins]\nroll = 0.0025\npitch = 0.0025\nheading = 0.003\n\
+         [range]\nsigma = 0.02\nppm = 5.0\n[scan_angle]\nsigma = 0.001\n\
+         [boresight]\nroll = 0.001\npitch = 0.001\nyaw = 0.004\n\
+         [lever_arm_scanner]\nx = 0.02\ny = 0.02\nz = 0.02\n\
+         [lever_arm_antenna]\nx = 0.01\ny = 0.01\nz = 0.01\n\
+         [time]\nsigma = 1e-5\n[footprint]\nbeam_divergence = 0.25\n",
+        Path::new("bench"),
+    )
+    .expect("a valid uncertainty model");
+    model.calibration = Some(cal);
     (system, trajectory, measurements, model)
 }
 

@@ -12,6 +12,8 @@
 //! Carlo simulation of the full non-linear equation ([`montecarlo`]).
 //!
 //! - [`model`]: the random error model (uncertainty TOML, docs/uncertainty.md), per-epoch sigmas;
+//! - [`sources`]: the random sources, each with its file key, unit and the parameter it acts
+//!   through: the one table the model, the propagation, the Monte Carlo check and the summary read;
 //! - [`calibration`]: the calibration's parameter covariance (`calibration.json`);
 //! - [`propagate`]: `Σ = Σ_k σ_k² J_k J_kᵀ + J_p C J_pᵀ`, INS Euler-angle columns by the chain rule;
 //! - [`normals`]: PCA normals from the k nearest points (kiddo k-d tree);
@@ -53,6 +55,7 @@ pub mod montecarlo;
 pub mod normals;
 pub mod propagate;
 pub mod report;
+pub mod sources;
 pub mod summary;
 
 pub use calibration::CalibrationCovariance;
@@ -60,3 +63,4 @@ pub use error::TpuError;
 pub use model::{NormalSource, UncertaintyModel};
 pub use montecarlo::{monte_carlo, McComparison};
 pub use propagate::{PointTpu, Propagator, SurfaceNormal, HORIZONTAL_95, VERTICAL_95};
+pub use sources::{Sigmas, Source, SOURCES};

@@ -44,6 +44,7 @@
 
 use crate::calibration::CalibrationCovariance;
 use crate::error::TpuError;
+use crate::sources::{Sigmas, Source, SOURCES};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -292,27 +293,11 @@ impl Default for Footprint {
 /// The random error model in SI units (metres, radians, seconds, ratio): 1-sigma values.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct UncertaintyModel {
-    /// GNSS position noise north, east, down, m.
-    pub gnss_ned: [f64; 3],
-    /// INS roll, pitch, heading noise, rad.
-    pub ins_rph: [f64; 3],
-    /// Range noise, m.
-    pub range: f64,
-    /// Range noise proportional to the range (ratio; 1 ppm = 1e-6).
-    pub range_scale: f64,
-    /// Scan-angle noise, rad.
-    pub scan_angle: f64,
-    /// Boresight about body x, y, z, rad.
-    pub boresight: [f64; 3],
-    /// Scanner lever arm x, y, z, m.
-    pub lever_arm_scanner: [f64; 3],
-    /// Antenna lever arm x, y, z, m.
-    pub lever_arm_antenna: [f64; 3],
-    /// Time noise, s.
-    pub time: f64,
+    /// The standard deviation of each random source ([`crate::sources`]), SI units.
+    pub sigma: Sigmas,
     /// Footprint / incidence.
     pub footprint: Footprint,
-    /// Per-epoch GNSS/INS sigmas (replace `gnss_ned` and `ins_rph` when present).
+    /// Per-epoch GNSS/INS sigmas (replace the GNSS and INS sources' constant sigmas when present).
     pub epochs: Option<SigmaSeries>,
     /// The calibration's covariance (added).
     pub calibration: Option<CalibrationCovariance>,
@@ -363,36 +348,12 @@ impl UncertaintyModel {
             Some(p) => Some(CalibrationCovariance::read(&base.join(p))?),
             None => None,
         };
+        let mut sigma = Sigmas::default();
+        for src in &SOURCES {
+            sigma[src.source] = check(src.key, (src.read)(f))? * src.unit.to_si();
+        }
         Ok(Self {
-            gnss_ned: [
-                check("gnss.north", f.gnss.north)?,
-                check("gnss.east", f.gnss.east)?,
-                check("gnss.down", f.gnss.down)?,
-            ],
-            ins_rph: [
-                check("ins.roll", f.ins.roll)? * d,
-                check("ins.pitch", f.ins.pitch)? * d,
-                check("ins.heading", f.ins.heading)? * d,
-            ],
-            range: check("range.sigma", f.range.sigma)?,
-            range_scale: check("range.ppm", f.range.ppm)? * 1e-6,
-            scan_angle: check("scan_angle.sigma", f.scan_angle.sigma)? * d,
-            boresight: [
-                check("boresight.roll", f.boresight.roll)? * d,
-                check("boresight.pitch", f.boresight.pitch)? * d,
-                check("boresight.yaw", f.boresight.yaw)? * d,
-            ],
-            lever_arm_scanner: [
-                check("lever_arm_scanner.x", f.lever_arm_scanner.x)?,
-                check("lever_arm_scanner.y", f.lever_arm_scanner.y)?,
-                check("lever_arm_scanner.z", f.lever_arm_scanner.z)?,
-            ],
-            lever_arm_antenna: [
-                check("lever_arm_antenna.x", f.lever_arm_antenna.x)?,
-                check("lever_arm_antenna.y", f.lever_arm_antenna.y)?,
-                check("lever_arm_antenna.z", f.lever_arm_antenna.z)?,
-            ],
-            time: check("time.sigma", f.time.sigma)?,
+            sigma,
             footprint: Footprint {
                 beam_divergence: check("footprint.beam_divergence", fp.beam_divergence)? * 1e-3,
                 normals: fp.normals,
@@ -424,6 +385,20 @@ impl UncertaintyModel {
         Self::parse(&text, path)
     }
 
+    /// The sources' standard deviations in the units they are written in, grouped by their
+    /// summary key in table order ([`crate::sources`]): `("boresight_deg", [roll, pitch, yaw])`.
+    pub fn written_sigmas(&self) -> Vec<(&'static str, Vec<f64>)> {
+        let mut groups: Vec<(&'static str, Vec<f64>)> = Vec::new();
+        for src in &SOURCES {
+            let v = self.sigma.written(src.source);
+            match groups.iter_mut().find(|(k, _)| *k == src.summary_key) {
+                Some((_, values)) => values.push(v),
+                None => groups.push((src.summary_key, vec![v])),
+            }
+        }
+        groups
+    }
+
     /// GNSS and INS sigmas at time `t`: per epoch if present, else the constants.
     #[inline]
     pub fn trajectory_sigmas(&self, t: f64, hint: &mut usize) -> ([f64; 3], [f64; 3]) {
@@ -432,7 +407,13 @@ impl UncertaintyModel {
                 let e = s.at(t, hint);
                 (e.ned, e.rph)
             }
-            None => (self.gnss_ned, self.ins_rph),
+            None => {
+                let g = &self.sigma;
+                (
+                    [g[Source::GnssNorth], g[Source::GnssEast], g[Source::GnssDown]],
+                    [g[Source::InsRoll], g[Source::InsPitch], g[Source::InsHeading]],
+                )
+            }
         }
     }
 }
@@ -444,15 +425,15 @@ mod tests {
     #[test]
     fn every_key_is_optional_and_units_convert_to_si() {
         let m = UncertaintyModel::parse("", Path::new("u.toml")).unwrap();
-        assert_eq!(m.range, 0.0);
+        assert_eq!(m.sigma[Source::Range], 0.0);
         assert_eq!(m.footprint.normals, NormalSource::Vertical);
         let m = UncertaintyModel::parse(
             "[ins]\nroll = 180.0\n[range]\nppm = 2.0\n[footprint]\nbeam_divergence = 0.5\nnormals = \"pca\"\n",
             Path::new("u.toml"),
         )
         .unwrap();
-        assert!((m.ins_rph[0] - core::f64::consts::PI).abs() < 1e-15);
-        assert!((m.range_scale - 2e-6).abs() < 1e-21);
+        assert!((m.sigma[Source::InsRoll] - core::f64::consts::PI).abs() < 1e-15);
+        assert!((m.sigma[Source::RangePpm] - 2e-6).abs() < 1e-21);
         assert!((m.footprint.beam_divergence - 5e-4).abs() < 1e-18);
         assert_eq!(m.footprint.normals, NormalSource::Pca);
     }

@@ -18,9 +18,9 @@
 
 use crate::model::UncertaintyModel;
 use crate::propagate::{Cursor, Propagator, SurfaceNormal};
+use crate::sources::{ActsThrough, EpochComponent, Source, SOURCES};
 use alscal_model::frames::Rotation;
 use alscal_model::georef::{Georeferencer, Measurement};
-use alscal_model::params::Param;
 use alscal_model::rotation::RollPitchYaw;
 use alscal_model::system::SystemModel;
 use alscal_model::trajectory::Trajectory;
@@ -113,8 +113,8 @@ pub fn monte_carlo(
     let mut hint = 0;
     let (s_gnss, s_ins) = model.trajectory_sigmas(t0, &mut hint);
     let deg = 180.0 / core::f64::consts::PI;
-    let scan_sigma_deg =
-        (model.scan_angle * model.scan_angle + if fp.in_scan_angle { q * q } else { 0.0 }).sqrt() * deg;
+    let scan = model.sigma[Source::ScanAngle];
+    let scan_sigma_deg = (scan * scan + if fp.in_scan_angle { q * q } else { 0.0 }).sqrt() * deg;
 
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut z = || -> f64 { rng.sample(StandardNormal) };
@@ -122,38 +122,30 @@ pub fn monte_carlo(
     for _ in 0..samples {
         let mut sys = system.clone();
         let e = &mut sys.errors;
-        for (k, p) in [Param::GnssBiasN, Param::GnssBiasE, Param::GnssBiasD]
-            .into_iter()
-            .enumerate()
-        {
-            e[p] += s_gnss[k] * z();
+        // Every source through its parameter, in the table's order ([`crate::sources`]); the INS
+        // Euler angles below, on the interpolated attitude.
+        for src in &SOURCES {
+            let ActsThrough::Param(p) = src.acts_through else {
+                continue;
+            };
+            let sigma = match (src.source, src.per_epoch()) {
+                (Source::Range, _) => {
+                    // Footprint: the distance along an offset ray to the surface plane through
+                    // the nominal point.
+                    let mut footprint = 0.0;
+                    if let (Some(n), true) = (n, q > 0.0) {
+                        let u2 = (u + (p1 * z() + p2 * z()) * q).normalize();
+                        footprint = rho0 * u.dot(&n) / u2.dot(&n) - rho0;
+                    }
+                    e[p] += model.sigma.written(Source::Range) * z() + footprint;
+                    continue;
+                }
+                (Source::ScanAngle, _) => scan_sigma_deg,
+                (_, Some(EpochComponent::Ned(k))) => s_gnss[k],
+                (s, _) => model.sigma.written(s),
+            };
+            e[p] += sigma * z();
         }
-        // Footprint: the distance along an offset ray to the surface plane through the nominal point.
-        let mut footprint = 0.0;
-        if let (Some(n), true) = (n, q > 0.0) {
-            let u2 = (u + (p1 * z() + p2 * z()) * q).normalize();
-            footprint = rho0 * u.dot(&n) / u2.dot(&n) - rho0;
-        }
-        e[Param::RangeBias] += model.range * z() + footprint;
-        e[Param::RangeScalePpm] += model.range_scale * 1e6 * z();
-        e[Param::ScanAngleOffset] += scan_sigma_deg * z();
-        let bs = [Param::BoresightRoll, Param::BoresightPitch, Param::BoresightYaw];
-        let ls = [
-            Param::LeverArmScannerX,
-            Param::LeverArmScannerY,
-            Param::LeverArmScannerZ,
-        ];
-        let la = [
-            Param::LeverArmAntennaX,
-            Param::LeverArmAntennaY,
-            Param::LeverArmAntennaZ,
-        ];
-        for k in 0..3 {
-            e[bs[k]] += model.boresight[k] * deg * z();
-            e[ls[k]] += model.lever_arm_scanner[k] * z();
-            e[la[k]] += model.lever_arm_antenna[k] * z();
-        }
-        e[Param::TimeOffset] += model.time * z();
         if let Some(c) = &model.calibration {
             let w = DVector::from_fn(c.params.len(), |_, _| z());
             let dp = &c.sqrt * w;
@@ -164,11 +156,13 @@ pub fn monte_carlo(
         let geo = Georeferencer::new(&sys);
         let mut pose = trajectory.interpolate(m.time + geo.time_offset)?;
         let a = RollPitchYaw::from_matrix(&pose.attitude.m);
-        let noisy = RollPitchYaw::new(
-            a.roll + s_ins[0] * z(),
-            a.pitch + s_ins[1] * z(),
-            a.yaw + s_ins[2] * z(),
-        );
+        let mut euler = [0.0; 3];
+        for src in &SOURCES {
+            if let ActsThrough::InsEuler(k) = src.acts_through {
+                euler[k] = s_ins[k] * z();
+            }
+        }
+        let noisy = RollPitchYaw::new(a.roll + euler[0], a.pitch + euler[1], a.yaw + euler[2]);
         pose.attitude = Rotation::from_matrix(noisy.matrix());
         let p = geo.point_at_pose(&pose, m.range, m.scan_angle, m.along_angle).v;
         d.push(r_enu * (p - p0));
@@ -193,23 +187,42 @@ mod tests {
     use crate::calibration::CalibrationCovariance;
     use crate::model::{Footprint, NormalSource};
     use crate::propagate::tests::random_case;
+    use crate::sources::Sigmas;
     use alscal_model::geodesy::r_ecef_enu;
+    use alscal_model::params::Param;
     use nalgebra::DMatrix;
     use std::path::Path;
 
     fn random_model(rng: &mut ChaCha8Rng) -> UncertaintyModel {
         let d = core::f64::consts::PI / 180.0;
         let mut r = |lo: f64, hi: f64| rng.random_range(lo..hi);
+        use Source::*;
+        let mut sigma = Sigmas::default();
+        for (s, v) in [
+            (GnssNorth, r(0.01, 0.1)),
+            (GnssEast, r(0.01, 0.1)),
+            (GnssDown, r(0.02, 0.15)),
+            (InsRoll, r(0.001, 0.01) * d),
+            (InsPitch, r(0.001, 0.01) * d),
+            (InsHeading, r(0.002, 0.02) * d),
+            (Range, r(0.005, 0.05)),
+            (RangePpm, r(0.0, 20.0) * 1e-6),
+            (ScanAngle, r(0.0005, 0.005) * d),
+            (BoresightRoll, r(0.0005, 0.01) * d),
+            (BoresightPitch, r(0.0005, 0.01) * d),
+            (BoresightYaw, r(0.001, 0.02) * d),
+            (LeverArmScannerX, r(0.002, 0.03)),
+            (LeverArmScannerY, r(0.002, 0.03)),
+            (LeverArmScannerZ, r(0.002, 0.03)),
+            (LeverArmAntennaX, r(0.002, 0.03)),
+            (LeverArmAntennaY, r(0.002, 0.03)),
+            (LeverArmAntennaZ, r(0.002, 0.03)),
+            (Time, r(1e-5, 2e-4)),
+        ] {
+            sigma[s] = v;
+        }
         UncertaintyModel {
-            gnss_ned: [r(0.01, 0.1), r(0.01, 0.1), r(0.02, 0.15)],
-            ins_rph: [r(0.001, 0.01) * d, r(0.001, 0.01) * d, r(0.002, 0.02) * d],
-            range: r(0.005, 0.05),
-            range_scale: r(0.0, 20.0) * 1e-6,
-            scan_angle: r(0.0005, 0.005) * d,
-            boresight: [r(0.0005, 0.01) * d, r(0.0005, 0.01) * d, r(0.001, 0.02) * d],
-            lever_arm_scanner: [r(0.002, 0.03), r(0.002, 0.03), r(0.002, 0.03)],
-            lever_arm_antenna: [r(0.002, 0.03), r(0.002, 0.03), r(0.002, 0.03)],
-            time: r(1e-5, 2e-4),
+            sigma,
             footprint: Footprint {
                 beam_divergence: r(0.1, 1.0) * 1e-3,
                 normals: NormalSource::Vertical,
@@ -311,49 +324,31 @@ mod tests {
             },
             ..Default::default()
         };
-        alone.push((
-            "gnss",
-            UncertaintyModel {
-                gnss_ned: full.gnss_ned,
-                ..z.clone()
-            },
-        ));
-        alone.push((
-            "ins",
-            UncertaintyModel {
-                ins_rph: full.ins_rph,
-                ..z.clone()
-            },
-        ));
-        alone.push((
-            "scan",
-            UncertaintyModel {
-                scan_angle: full.scan_angle,
-                ..z.clone()
-            },
-        ));
-        alone.push((
-            "boresight",
-            UncertaintyModel {
-                boresight: full.boresight,
-                ..z.clone()
-            },
-        ));
-        alone.push((
-            "time",
-            UncertaintyModel {
-                time: full.time,
-                ..z.clone()
-            },
-        ));
-        alone.push((
-            "levers",
-            UncertaintyModel {
-                lever_arm_scanner: full.lever_arm_scanner,
-                lever_arm_antenna: full.lever_arm_antenna,
-                ..z.clone()
-            },
-        ));
+        use Source::*;
+        for (name, sources) in [
+            ("gnss", &[GnssNorth, GnssEast, GnssDown][..]),
+            ("ins", &[InsRoll, InsPitch, InsHeading]),
+            ("scan", &[ScanAngle]),
+            ("boresight", &[BoresightRoll, BoresightPitch, BoresightYaw]),
+            ("time", &[Time]),
+            (
+                "levers",
+                &[
+                    LeverArmScannerX,
+                    LeverArmScannerY,
+                    LeverArmScannerZ,
+                    LeverArmAntennaX,
+                    LeverArmAntennaY,
+                    LeverArmAntennaZ,
+                ],
+            ),
+        ] {
+            let mut model = z.clone();
+            for s in sources {
+                model.sigma[*s] = full.sigma[*s];
+            }
+            alone.push((name, model));
+        }
         for (name, model) in alone {
             let c = monte_carlo(&system, &model, &trajectory, &m, SurfaceNormal::None, 4000, 5).unwrap();
             // Single sources can leave one axis (nearly) without variance: compare the total.

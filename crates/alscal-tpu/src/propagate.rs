@@ -11,17 +11,10 @@
 //! ```
 //!
 //! The columns come from the analytic Jacobian of `alscal_model::jacobian` (MODEL.md section 5):
-//!
-//! | random input | column |
-//! |---|---|
-//! | GNSS position noise north, east, down | `gnss_bias_ned.n/e/d`: `R_GW e_k` |
-//! | range noise (plus the footprint term) | `range_bias`: the beam direction `M R_LN* d` |
-//! | range noise in ppm | `range_scale_ppm` |
-//! | scan-angle noise | `scan_angle_offset` |
-//! | boresight | `boresight.roll/pitch/yaw` |
-//! | lever arms | `lever_arm_scanner.*`, `lever_arm_antenna.*` |
-//! | time | `time_offset`: `dP/dt` |
-//! | INS roll, pitch, heading | derived here, below |
+//! each random input acts through the parameter of [`crate::sources::SOURCES`] (GNSS noise
+//! through `gnss_bias_ned`, `R_GW e_k`; range noise, with the footprint term, through
+//! `range_bias`, the beam direction `M R_LN* d`; time through `time_offset`, `dP/dt`; ...), except
+//! the INS roll, pitch and heading, derived here, below.
 //!
 //! **INS attitude noise is noise in the Euler angles of `R_NG = Rz(h) Ry(p) Rx(r)`**, not the
 //! rotations about north, east and down of `ins_attitude.n/e/d`. By the chain rule
@@ -52,6 +45,7 @@
 //! of Glennie 2007 used by leeward) `(γ/4)²` is also added to the scan-angle variance.
 
 use crate::model::UncertaintyModel;
+use crate::sources::{ActsThrough, EpochComponent, Source, SOURCES};
 use alscal_model::frames::{Ecef, Vector};
 use alscal_model::geodesy::{ecef_to_geodetic, Geodetic, WGS84_A, WGS84_B};
 use alscal_model::georef::{Georeferencer, Measurement};
@@ -154,8 +148,6 @@ pub struct Propagator {
     model: UncertaintyModel,
     /// Scan-angle variance in deg² (noise plus the optional footprint term).
     scan_var_deg2: f64,
-    /// Range-ppm standard deviation, ppm.
-    range_ppm: f64,
     /// `γ/4`, rad.
     quarter_divergence: f64,
     tan_max: f64,
@@ -167,14 +159,14 @@ impl Propagator {
     /// Folds a system and an uncertainty model.
     pub fn new(system: &SystemModel, model: UncertaintyModel) -> Self {
         let q = model.footprint.beam_divergence / 4.0;
-        let mut scan_var = model.scan_angle * model.scan_angle;
+        let scan = model.sigma[Source::ScanAngle];
+        let mut scan_var = scan * scan;
         if model.footprint.in_scan_angle {
             scan_var += q * q;
         }
         Self {
             jac: JacobianEvaluator::new(system),
             scan_var_deg2: scan_var * RAD2DEG * RAD2DEG,
-            range_ppm: model.range_scale * 1e6,
             quarter_divergence: q,
             tan_max: model.footprint.max_incidence.tan(),
             model,
@@ -298,7 +290,8 @@ impl Propagator {
                 (l > 0.0 && l.is_finite()).then(|| v / l)
             }
         };
-        let mut range_var = m.range * m.range;
+        let range_sigma = m.sigma[Source::Range];
+        let mut range_var = range_sigma * range_sigma;
         let incidence = match n {
             Some(n) => {
                 let c = beam.dot(&n).abs().min(1.0);
@@ -315,39 +308,28 @@ impl Propagator {
             }
             None => f64::NAN,
         };
-        add(beam, range_var.sqrt());
-        add(col(Param::RangeScalePpm), self.range_ppm);
-        add(col(Param::ScanAngleOffset), self.scan_var_deg2.sqrt());
-
-        // GNSS position noise maps through R_GW.
-        add(col(Param::GnssBiasN), gnss_ned[0]);
-        add(col(Param::GnssBiasE), gnss_ned[1]);
-        add(col(Param::GnssBiasD), gnss_ned[2]);
-        // INS Euler-angle noise.
-        if ins_rph.iter().any(|v| *v != 0.0) {
-            let e = self.euler_columns(pose, &jp, range, scan_angle);
-            for k in 0..3 {
-                add(e[k], ins_rph[k]);
+        // Every random source along its column, in the table's order ([`crate::sources`]); the
+        // parameters' columns are per unit of the parameter, the INS Euler columns per radian.
+        let mut euler: Option<[Vector3<f64>; 3]> = None;
+        for src in &SOURCES {
+            let sigma = match (src.source, src.per_epoch()) {
+                (Source::Range, _) => range_var.sqrt(),
+                (Source::ScanAngle, _) => self.scan_var_deg2.sqrt(),
+                (_, Some(EpochComponent::Ned(k))) => gnss_ned[k],
+                (_, Some(EpochComponent::Rph(k))) => ins_rph[k],
+                (s, None) => m.sigma.written(s),
+            };
+            if sigma == 0.0 {
+                continue;
+            }
+            match src.acts_through {
+                ActsThrough::Param(p) => add(col(p), sigma),
+                ActsThrough::InsEuler(k) => {
+                    let e = euler.get_or_insert_with(|| self.euler_columns(pose, &jp, range, scan_angle));
+                    add(e[k], sigma);
+                }
             }
         }
-        // Installation and time, written units: deg, m, s.
-        let boresight = [Param::BoresightRoll, Param::BoresightPitch, Param::BoresightYaw];
-        let lever_s = [
-            Param::LeverArmScannerX,
-            Param::LeverArmScannerY,
-            Param::LeverArmScannerZ,
-        ];
-        let lever_a = [
-            Param::LeverArmAntennaX,
-            Param::LeverArmAntennaY,
-            Param::LeverArmAntennaZ,
-        ];
-        for k in 0..3 {
-            add(col(boresight[k]), m.boresight[k] * RAD2DEG);
-            add(col(lever_s[k]), m.lever_arm_scanner[k]);
-            add(col(lever_a[k]), m.lever_arm_antenna[k]);
-        }
-        add(col(Param::TimeOffset), m.time);
 
         // The calibration's covariance, J_p C J_pᵀ.
         if let Some(c) = &m.calibration {
@@ -575,10 +557,10 @@ pub(crate) mod tests {
     fn gnss_noise_alone_passes_through_to_enu() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let (system, trajectory, m) = random_case(&mut rng);
-        let model = UncertaintyModel {
-            gnss_ned: [0.03, 0.05, 0.10],
-            ..Default::default()
-        };
+        let mut model = UncertaintyModel::default();
+        model.sigma[Source::GnssNorth] = 0.03;
+        model.sigma[Source::GnssEast] = 0.05;
+        model.sigma[Source::GnssDown] = 0.10;
         let p = Propagator::new(&system, model);
         let tpu = p
             .measurement(&trajectory, &m, SurfaceNormal::None, &mut Cursor::default())

@@ -28,7 +28,7 @@ use alscal_model::inverse::recover;
 use alscal_model::prelude::*;
 use alscal_model::rotation::{rx, ry};
 use alscal_tpu::propagate::Cursor;
-use alscal_tpu::{monte_carlo, Propagator, SurfaceNormal, UncertaintyModel};
+use alscal_tpu::{monte_carlo, Propagator, Source, SurfaceNormal, UncertaintyModel};
 use nalgebra::{Matrix3, Vector3};
 use std::path::PathBuf;
 
@@ -283,11 +283,9 @@ fn compare(system_file: &str) {
     // pitch about −z) reproduces leeward's numbers except the unsquared footprint term.
     let mut aligned = model.clone();
     aligned.footprint.in_scan_angle = true;
-    aligned.boresight = [
-        (1.745329e-5f64.powi(2) + 6.981317e-5f64.powi(2)).sqrt(),
-        0.0,
-        1.745329e-5,
-    ];
+    aligned.sigma[Source::BoresightRoll] = (1.745329e-5f64.powi(2) + 6.981317e-5f64.powi(2)).sqrt();
+    aligned.sigma[Source::BoresightPitch] = 0.0;
+    aligned.sigma[Source::BoresightYaw] = 1.745329e-5;
     let prop2 = Propagator::new(&case.system, aligned.clone());
     let (bh, bv) = mean_h_v(case.measurements.iter().map(|(m, _)| {
         prop2

@@ -553,8 +553,7 @@ pub fn run(a: TpuArgs) -> Result<()> {
             })
         })
         .collect();
-    let d = 180.0 / core::f64::consts::PI;
-    let summary = serde_json::json!({
+    let mut summary = serde_json::json!({
         "command": "alscal tpu",
         "inputs": {
             "trajectory": a.trajectory,
@@ -569,16 +568,7 @@ pub fn run(a: TpuArgs) -> Result<()> {
             "vertical_95": "1.96 * sigma_up, 95 % (NSSDA / ASPRS 2014)",
         },
         "model": {
-            "gnss_ned_m": model.gnss_ned,
-            "ins_roll_pitch_heading_deg": model.ins_rph.map(|v| v * d),
             "per_epoch_sigmas": model.smrmsg,
-            "range_m": model.range,
-            "range_ppm": model.range_scale * 1e6,
-            "scan_angle_deg": model.scan_angle * d,
-            "boresight_deg": model.boresight.map(|v| v * d),
-            "lever_arm_scanner_m": model.lever_arm_scanner,
-            "lever_arm_antenna_m": model.lever_arm_antenna,
-            "time_s": model.time,
             "beam_divergence_mrad": model.footprint.beam_divergence * 1e3,
             "normals": format!("{:?}", model.footprint.normals).to_lowercase(),
             "footprint_in_scan_angle": model.footprint.in_scan_angle,
@@ -596,6 +586,12 @@ pub fn run(a: TpuArgs) -> Result<()> {
             "pulses": mc_json,
         })},
     });
+    for (key, values) in model.written_sigmas() {
+        summary["model"][key] = match values[..] {
+            [one] => serde_json::json!(one),
+            _ => serde_json::json!(values),
+        };
+    }
     write_atomic(&summary_path, serde_json::to_string_pretty(&summary)?.as_bytes())?;
     let inputs = vec![
         ("trajectory".to_string(), a.trajectory.display().to_string()),
