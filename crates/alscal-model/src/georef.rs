@@ -54,6 +54,28 @@ impl Measurement {
             along_angle: 0.0,
         }
     }
+
+    /// Checks that the range and both angles are finite, naming the first that is not (range,
+    /// scan angle, along-track angle). The time needs no check here: a NaN time is outside every
+    /// trajectory ([`ModelError::OutsideTrajectory`]).
+    #[inline]
+    pub fn check_finite(&self) -> Result<(), ModelError> {
+        let field = if !self.range.is_finite() {
+            ("range", self.range)
+        } else if !self.scan_angle.is_finite() {
+            ("scan_angle", self.scan_angle)
+        } else if !self.along_angle.is_finite() {
+            ("along_angle", self.along_angle)
+        } else {
+            return Ok(());
+        };
+        Err(ModelError::NonFinite {
+            what: "measurement",
+            index: 0,
+            field: field.0,
+            value: field.1,
+        })
+    }
 }
 
 /// The beam direction in the scanner frame: `d(α, ε) = Ry(ε) · (0, sin α, cos α)`.
@@ -158,6 +180,7 @@ impl Georeferencer {
     /// The ground point of one measurement: the trajectory is interpolated at `t + δt`.
     #[inline]
     pub fn point(&self, trajectory: &Trajectory, m: &Measurement) -> Result<Vector<Ecef>, ModelError> {
+        m.check_finite()?;
         let pose = trajectory.interpolate(m.time + self.time_offset)?;
         Ok(self.point_at_pose(&pose, m.range, m.scan_angle, m.along_angle))
     }
@@ -170,22 +193,92 @@ impl Georeferencer {
         m: &Measurement,
         hint: &mut usize,
     ) -> Result<Vector<Ecef>, ModelError> {
-        if !(m.range.is_finite() && m.scan_angle.is_finite() && m.along_angle.is_finite()) {
-            let (field, value) = if !m.range.is_finite() {
-                ("range", m.range)
-            } else if !m.scan_angle.is_finite() {
-                ("scan_angle", m.scan_angle)
-            } else {
-                ("along_angle", m.along_angle)
-            };
-            return Err(ModelError::NonFinite {
-                what: "measurement",
-                index: 0,
-                field,
-                value,
-            });
-        }
+        m.check_finite()?;
         let pose = trajectory.interpolate_hinted(m.time + self.time_offset, hint)?;
         Ok(self.point_at_pose(&pose, m.range, m.scan_angle, m.along_angle))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::TrajectorySample;
+
+    fn level_flight() -> Trajectory {
+        Trajectory::new(vec![
+            TrajectorySample {
+                time: 0.0,
+                height: 1000.0,
+                ..Default::default()
+            },
+            TrajectorySample {
+                time: 1.0,
+                lat: 1e-5,
+                height: 1000.0,
+                ..Default::default()
+            },
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn a_non_finite_range_or_angle_is_rejected_by_name() {
+        let good = Measurement {
+            time: 0.5,
+            range: 1000.0,
+            scan_angle: 0.1,
+            along_angle: 0.02,
+        };
+        assert!(good.check_finite().is_ok());
+        let geo = Georeferencer::new(&SystemModel::default());
+        let traj = level_flight();
+        for (m, field) in [
+            (
+                Measurement {
+                    range: f64::NAN,
+                    ..good
+                },
+                "range",
+            ),
+            (
+                Measurement {
+                    scan_angle: f64::INFINITY,
+                    ..good
+                },
+                "scan_angle",
+            ),
+            (
+                Measurement {
+                    along_angle: f64::NAN,
+                    ..good
+                },
+                "along_angle",
+            ),
+            // The first bad field is the one named.
+            (
+                Measurement {
+                    range: f64::NAN,
+                    along_angle: f64::NAN,
+                    ..good
+                },
+                "range",
+            ),
+        ] {
+            let e = m.check_finite().unwrap_err();
+            assert!(matches!(e, ModelError::NonFinite { field: f, .. } if f == field), "{e}");
+            assert_eq!(
+                e.to_string(),
+                format!(
+                    "measurement 0: {field} is not finite ({})",
+                    if field == "scan_angle" { "inf" } else { "NaN" }
+                )
+            );
+            // Both georeferencing paths refuse it rather than return a NaN point.
+            assert!(geo.point(&traj, &m).is_err());
+            assert!(geo.point_hinted(&traj, &m, &mut 0).is_err());
+        }
+        // A NaN time is outside the trajectory.
+        let e = geo.point(&traj, &Measurement { time: f64::NAN, ..good }).unwrap_err();
+        assert!(matches!(e, ModelError::OutsideTrajectory { .. }), "{e}");
     }
 }

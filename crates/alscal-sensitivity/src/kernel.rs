@@ -248,19 +248,7 @@ impl<'a> DisplacementKernel<'a> {
         hints: &mut [usize; 2],
         out: &mut PointDisplacements,
     ) -> Result<(), ModelError> {
-        if !(m.range.is_finite() && m.scan_angle.is_finite()) {
-            let (field, value) = if m.range.is_finite() {
-                ("scan_angle", m.scan_angle)
-            } else {
-                ("range", m.range)
-            };
-            return Err(ModelError::NonFinite {
-                what: "measurement",
-                index: 0,
-                field,
-                value,
-            });
-        }
+        m.check_finite()?;
         let g = &self.base;
         let tau = m.time + g.time_offset;
         let pose = self.trajectory.interpolate_hinted(tau, &mut hints[0])?;
@@ -416,6 +404,20 @@ mod tests {
                 assert!((got - expected).norm() < 1e-7, "{p} at {i}: {got:?} vs {expected:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_nan_along_track_angle_is_rejected_by_name() {
+        let traj = trajectory();
+        let kernel = DisplacementKernel::new(&SystemModel::default(), &ErrorBudget::seed(), &traj);
+        let m = Measurement {
+            time: 1.0,
+            range: 1200.0,
+            scan_angle: 0.2,
+            along_angle: f64::NAN,
+        };
+        let e = kernel.evaluate(&m, &mut [0, 0]).unwrap_err();
+        assert_eq!(e.to_string(), "measurement 0: along_angle is not finite (NaN)");
     }
 
     #[test]

@@ -361,19 +361,7 @@ impl Propagator {
         normal: SurfaceNormal,
         cursor: &mut Cursor,
     ) -> Result<PointTpu, ModelError> {
-        if !(m.range.is_finite() && m.scan_angle.is_finite()) {
-            let (field, value) = if m.range.is_finite() {
-                ("scan_angle", m.scan_angle)
-            } else {
-                ("range", m.range)
-            };
-            return Err(ModelError::NonFinite {
-                what: "measurement",
-                index: 0,
-                field,
-                value,
-            });
-        }
+        m.check_finite()?;
         let t = m.time + self.georeferencer().time_offset;
         let pose = trajectory.interpolate_hinted(t, &mut cursor.segment)?;
         let rate = match (cursor.rate_segment, cursor.rate) {
@@ -551,6 +539,18 @@ pub(crate) mod tests {
             let exact = alscal_model::geodesy::r_ecef_enu(g.lat, g.lon).m;
             assert!((t.enu - exact).amax() < 1e-7, "{}", (t.enu - exact).amax());
         }
+    }
+
+    #[test]
+    fn a_nan_along_track_angle_is_rejected_by_name() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (system, trajectory, mut m) = random_case(&mut rng);
+        m.along_angle = f64::NAN;
+        let p = Propagator::new(&system, UncertaintyModel::default());
+        let e = p
+            .measurement(&trajectory, &m, SurfaceNormal::None, &mut Cursor::default())
+            .unwrap_err();
+        assert_eq!(e.to_string(), "measurement 0: along_angle is not finite (NaN)");
     }
 
     #[test]
