@@ -37,8 +37,8 @@ use crate::solve::{global_span, Columns};
 use crate::survey::Survey;
 use crate::timevarying::{TvModel, TvRequest};
 use crate::unknowns::{resolve_list, ParamChoice, Unknown};
+use alscal_design::CorrelationReport;
 use alscal_model::system::SystemModel;
-use alscal_sensitivity::correlation::CorrelationReport;
 use nalgebra::DMatrix;
 use std::time::Instant;
 

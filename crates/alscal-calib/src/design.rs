@@ -9,7 +9,8 @@ use crate::settings::Settings;
 use crate::solve::{Columns, Solution};
 use crate::survey::Survey;
 use crate::timevarying::TvModel;
-use crate::unknowns::{Unknown, LEVEL_FLIGHT_PAIRS};
+use crate::unknowns::Unknown;
+use alscal_model::identities::{LevelFlightPair, LEVEL_FLIGHT_PAIRS};
 use alscal_model::params::Param;
 use nalgebra::DMatrix;
 
@@ -17,21 +18,6 @@ use nalgebra::DMatrix;
 /// pitch motion is too small to separate them (the separate estimates would be more than three
 /// times as uncertain as their combination, a variance inflation of 1/(1 − r²) > 10).
 pub const LEVEL_FLIGHT_CORRELATION: f64 = 0.95;
-
-pub(crate) const LEVEL_FLIGHT_TILT: [(Param, Param, Param, Param); 2] = [
-    (
-        Param::BoresightYaw,
-        Param::InsAttitudeD,
-        Param::BoresightRoll,
-        Param::BoresightPitch,
-    ),
-    (
-        Param::LeverArmScannerZ,
-        Param::GnssBiasD,
-        Param::LeverArmScannerX,
-        Param::LeverArmScannerY,
-    ),
-];
 
 /// MODEL.md section 7's level-flight identities (boresight yaw and the INS heading error; the
 /// vertical lever arm and the vertical GNSS bias) are exact only for a level body. With the
@@ -47,12 +33,19 @@ pub(crate) const LEVEL_FLIGHT_TILT: [(Param, Param, Param, Param); 2] = [
 /// δD = 0.005° the roll part is 0.00017°, 70 times the noise-free σ of the default scenario's roll.
 /// Returns what was recorded, in words.
 pub(crate) fn attach_level_flight_tilt(unknowns: &mut [Unknown], survey: &Survey) -> Option<String> {
-    let merged: Vec<_> = LEVEL_FLIGHT_TILT
+    let merged: Vec<_> = LEVEL_FLIGHT_PAIRS
         .iter()
-        .filter_map(|&(body, level, px, py)| {
-            let u = unknowns.iter().find(|u| u.contains(body) && u.contains(level))?;
-            Some((level, px, py, u.apply_to, u.members.clone()))
-        })
+        .filter_map(
+            |&LevelFlightPair {
+                 body,
+                 level,
+                 body_partners: [px, py],
+                 ..
+             }| {
+                let u = unknowns.iter().find(|u| u.contains(body) && u.contains(level))?;
+                Some((level, px, py, u.apply_to, u.members.clone()))
+            },
+        )
         .collect();
     if merged.is_empty() {
         return None;
@@ -133,8 +126,8 @@ pub(crate) fn check_design(
     let columns = Columns::of(unknowns, tv);
     let sol = columns.solve(lin);
     // Level-flight pairs first: merge when the design cannot separate them.
-    for (pa, pb, why) in LEVEL_FLIGHT_PAIRS {
-        if let Some(said) = merge_level_flight_pair(lin, unknowns, &columns, &sol, settings, joint, (pa, pb, why)) {
+    for pair in &LEVEL_FLIGHT_PAIRS {
+        if let Some(said) = merge_level_flight_pair(lin, unknowns, &columns, &sol, settings, joint, pair) {
             return Ok(Some(said));
         }
     }
@@ -157,8 +150,9 @@ fn merge_level_flight_pair(
     sol: &Solution,
     settings: &Settings,
     joint: Option<&DMatrix<f64>>,
-    (pa, pb, why): (Param, Param, &str),
+    pair: &LevelFlightPair,
 ) -> Option<String> {
+    let (pa, pb, why) = (pair.body, pair.level, pair.reason);
     let k = lin.k;
     let (names, typ) = (&columns.names, &columns.typical);
     // Already one unknown. (Then another unknown may still carry `pb` as a tilt part, e.g.
@@ -208,8 +202,8 @@ fn merge_level_flight_pair(
     // the default scenario).
     let span: Vec<usize> = {
         let mut v = vec![ia];
-        if let Some(&(_, _, px, py)) = LEVEL_FLIGHT_TILT.iter().find(|t| t.0 == pa && t.1 == pb) {
-            for q in [px, py] {
+        {
+            for q in pair.body_partners {
                 if let Some(i) = unknowns.iter().position(|u| u.contains(q)) {
                     if i != ib && !v.contains(&i) {
                         v.push(i);

@@ -13,10 +13,12 @@ use crate::robust::Robust;
 use crate::settings::Settings;
 use crate::solve::ABSORBED;
 use crate::survey::Survey;
-use crate::unknowns::{exact_groups, Unknown, LEVEL_FLIGHT_PAIRS};
+use crate::unknowns::{exact_groups, Unknown};
+use alscal_design::correlation::Exclusion;
+use alscal_design::{analyse_design, CorrelationReport, DesignNormals, NormalMatrix};
+use alscal_model::identities::LEVEL_FLIGHT_PAIRS;
 use alscal_model::params::{Param, N_PARAMS};
 use alscal_model::system::SystemModel;
-use alscal_sensitivity::correlation::{analyse_design, CorrelationReport, DesignNormals, Exclusion, NormalMatrix};
 use nalgebra::DMatrix;
 
 pub(crate) fn auto_select(
@@ -67,7 +69,8 @@ pub(crate) fn auto_select(
         let Some(ip) = unknowns.iter().position(|u| u.name == *partner) else {
             continue;
         };
-        for (pa, pb, why) in LEVEL_FLIGHT_PAIRS {
+        for pair in &LEVEL_FLIGHT_PAIRS {
+            let (pa, pb, why) = (pair.body, pair.level, pair.reason);
             let pair =
                 (unknowns[ip].contains(pa) && g_ex.contains(pb)) || (unknowns[ip].contains(pb) && g_ex.contains(pa));
             if pair {

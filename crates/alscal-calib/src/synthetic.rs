@@ -9,11 +9,11 @@
 //! only [`Georeferencer`]), so recovering the injected errors is a real check.
 
 use crate::survey::LocalFrame;
+use alscal_design::NominalStrip;
 use alscal_model::geodesy::{geodetic_to_ecef, Geodetic};
 use alscal_model::georef::{Georeferencer, Measurement};
 use alscal_model::system::SystemModel;
 use alscal_model::trajectory::{Trajectory, TrajectorySample};
-use alscal_sensitivity::design::NominalStrip;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -8,9 +8,9 @@ use crate::settings::Settings;
 use crate::survey::Survey;
 use crate::synthetic::{building_grid, Ground, Scene, SyntheticSurvey};
 use crate::unknowns::Unknown;
+use alscal_design::NominalStrip;
 use alscal_model::params::Param;
 use alscal_model::system::SystemModel;
-use alscal_sensitivity::design::NominalStrip;
 use nalgebra::DMatrix;
 
 /// The small synthetic survey of the dense finite-difference checks: two opposite strips of

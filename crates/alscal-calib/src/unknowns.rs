@@ -10,9 +10,9 @@
 //! is invented.
 
 use crate::error::CalibError;
-use alscal_model::params::{ErrorParams, Param, N_PARAMS};
+use alscal_model::identities;
+use alscal_model::params::{ErrorParams, Param};
 use alscal_model::system::SystemModel;
-use alscal_sensitivity::correlation::candidates;
 use serde::Serialize;
 
 /// One unknown of the adjustment: a component or an exact combination of components.
@@ -91,20 +91,7 @@ impl Unknown {
         for (p, c) in &other.members {
             self.members.push((*p, c * kappa));
         }
-        self.name = self
-            .members
-            .iter()
-            .enumerate()
-            .map(|(i, (p, c))| {
-                if i == 0 {
-                    p.name().to_string()
-                } else if *c >= 0.0 {
-                    format!("+{}", p.name())
-                } else {
-                    format!("-{}", p.name())
-                }
-            })
-            .collect();
+        self.name = identities::combined_name(&self.members);
         self.merged_because = Some(match &self.merged_because {
             Some(w) => format!("{w}; {because}"),
             None => because.to_string(),
@@ -145,26 +132,18 @@ impl ParamChoice {
     }
 }
 
-/// The exact identities of MODEL.md section 7 for this system, as unknowns over every component
-/// (each component belongs to exactly one). `along_track`: some pulse has an along-track angle
-/// (a Palmer scanner), so boresight roll and the scan-angle offset are not identical
-/// ([`alscal_sensitivity::correlation::candidates`]).
+/// The exact identities of docs/model.md section 7 for this system
+/// ([`alscal_model::identities::exact_groups`]), as unknowns over every component (each component
+/// belongs to exactly one). `along_track`: some pulse has an along-track angle (a Palmer scanner),
+/// so boresight roll and the scan-angle offset are not identical.
 pub fn exact_groups(system: &SystemModel, along_track: bool) -> Vec<Unknown> {
-    let typical: [f64; N_PARAMS] = Param::ALL.map(|p| p.typical());
-    candidates(system, &typical, along_track)
+    identities::exact_groups(system, along_track)
         .into_iter()
-        .map(|c| {
-            let members: Vec<(Param, f64)> = c
-                .members
-                .iter()
-                .map(|(n, k)| (Param::from_name(n).expect("registry name"), *k))
-                .collect();
-            Unknown {
-                name: c.name.clone(),
-                apply_to: members[0].0,
-                members,
-                merged_because: c.merged_because.clone(),
-            }
+        .map(|g| Unknown {
+            name: g.name.clone(),
+            apply_to: g.representative(),
+            members: g.members,
+            merged_because: g.merged_because.map(str::to_string),
         })
         .collect()
 }
@@ -191,22 +170,6 @@ pub fn resolve_list(names: &[String], system: &SystemModel, along_track: bool) -
     }
     Ok(out)
 }
-
-/// Pairs that are one parameter in level flight (MODEL.md section 7): a vertical lever arm and the
-/// vertical GNSS bias, boresight yaw and the INS heading error. Whether a design separates them
-/// depends on its roll and pitch motion, so the adjustment decides from their standard deviations.
-pub const LEVEL_FLIGHT_PAIRS: [(Param, Param, &str); 2] = [
-    (
-        Param::BoresightYaw,
-        Param::InsAttitudeD,
-        "in level flight the body z axis is the local vertical: boresight yaw and the INS heading error are one rotation (MODEL.md section 7)",
-    ),
-    (
-        Param::LeverArmScannerZ,
-        Param::GnssBiasD,
-        "in level flight a vertical lever-arm error and the vertical GNSS bias are one vertical offset (MODEL.md section 7)",
-    ),
-];
 
 #[cfg(test)]
 mod tests {

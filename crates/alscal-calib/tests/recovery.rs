@@ -8,8 +8,8 @@ use alscal_calib::stats::discrepancies;
 use alscal_calib::synthetic::{building_grid, Building, Ground, Scene, SyntheticSurvey};
 use alscal_calib::{calibrate, Calibration, Estimate, Settings};
 use alscal_calib::{ParamChoice, Survey};
+use alscal_design::NominalStrip;
 use alscal_model::prelude::*;
-use alscal_sensitivity::design::NominalStrip;
 
 fn truth_of(e: &Estimate, truth: &SystemModel) -> f64 {
     e.members.iter().map(|(n, c)| c * truth.errors[*n]).sum()
