@@ -1,6 +1,7 @@
-//! End-to-end calibration of 5 million points with 10 system parameters (issue 6: 60 s or less on
-//! the 2-core machine). Prints the time of each stage; the survey is generated first (not timed)
-//! and written to files, then read, calibrated and reported as `alscal calibrate` does.
+//! End-to-end calibration of 5 million points with 10 system parameters (the target: 60 s or less
+//! on a 2-core machine, docs/validation/performance.md). Prints the time of each stage; the survey
+//! is generated first (not timed) and written to files, then read, calibrated and reported as
+//! `alscal calibrate` does.
 //!
 //! `cargo bench -p alscal-calib --bench calibrate_5m` (set `ALSCAL_BENCH_PULSES` to change the size).
 

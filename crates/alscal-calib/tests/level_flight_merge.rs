@@ -70,8 +70,9 @@ fn yaw_and_the_heading_error_are_merged_when_the_random_effects_cannot_separate_
     // cannot tell them apart), with the merged members' coefficients.
     let truth = common::truth_with_flight_mean(yaw, &sim.truth_system.errors, &summary);
     let dev = (yaw.estimate - truth) / yaw.sigma;
-    // 3σ: the test of every estimate in issue 6. The σ itself: below a third of the 0.002° tolerance
-    // (unmerged, each of the pair has σ near 0.0015°, so this also says the sum is what is reported).
+    // 3σ: the demo's test of every estimate (docs/calibration.md, *The default scenario*). The σ
+    // itself: below a third of the 0.002° tolerance (unmerged, each of the pair has σ near 0.0015°,
+    // so this also says the sum is what is reported).
     assert!(
         dev.abs() < 3.0,
         "yaw+heading {:.6}° against {truth:.6}°: {dev:+.2}σ",

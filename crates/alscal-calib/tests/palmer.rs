@@ -46,7 +46,8 @@ fn palmer_scan_angle_offset_is_estimated_apart_from_boresight_roll() {
     assert!(!(0..n).any(|i| has(i, Param::BoresightRoll) && has(i, Param::ScanAngleOffset)));
     let roll = (0..n).find(|&i| has(i, Param::BoresightRoll)).unwrap();
     let offset = (0..n).find(|&i| has(i, Param::ScanAngleOffset)).unwrap();
-    // The rotation about the scan axis (issue 6's quantity): roll − offset, with σ from the covariance.
+    // The rotation about the scan axis (an acceptance quantity, tolerance 0.002°): roll − offset,
+    // with σ from the covariance.
     let (combined, sigma) = cal.combination(&[(roll, 1.0), (offset, -1.0)]);
     let dev = combined - (value(roll) - value(offset));
     println!("roll − offset {combined:+.6} ± {sigma:.6} ({:+.2}σ)", dev / sigma);

@@ -41,8 +41,9 @@ fn strips_only_auto_choice_keeps_the_calibration_targets() {
     );
     assert!(cal.converged, "not converged: {:#?}", cal.warnings);
     let truth = &sim.truth_system.errors;
-    // Issue 6's quantities, each estimated (within its unknown, merged or not) and within its
-    // tolerance: 0.002° for the rotations, 1 cm for the horizontal lever arms and the range bias.
+    // The acceptance quantities (docs/calibration.md, *The default scenario*), each estimated
+    // (within its unknown, merged or not) and within its tolerance: 0.002° for the rotations, 1 cm
+    // for the horizontal lever arms and the range bias.
     for (p, tol) in [
         (Param::BoresightRoll, 0.002),
         (Param::BoresightPitch, 0.002),

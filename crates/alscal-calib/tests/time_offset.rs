@@ -15,8 +15,8 @@ use alscal_sim::scenario::{NoiseConfig, ScanPattern};
 /// The survey of the test, with or without the 200 Hz attitude noise (same seed: the same flight,
 /// scene and other noise).
 fn time_offset_estimate(attitude_noise: bool) -> (f64, f64) {
-    // White noise only (the σ then need no navigation model); the attitude scatter at the old
-    // default's size (a navigation-grade INS at 200 Hz).
+    // White noise only (the σ then need no navigation model); the attitude scatter of a
+    // navigation-grade INS at 200 Hz.
     let mut s = common::small_design(
         5,
         ScanPattern::Polygon,
@@ -62,10 +62,12 @@ fn time_offset_estimate(attitude_noise: bool) -> (f64, f64) {
 #[test]
 fn white_attitude_noise_does_not_bias_the_time_offset_under_a_polygon_scanner() {
     // The same survey without the attitude noise is the reference: the noise may move the time
-    // offset only by its σ, and may not make it look better determined than without it (the noise
-    // rate inflated the time offset's column: σ 0.06 ms against 0.41 ms, estimate 2.80 ms against
-    // 1.87 ms, before the fix). (Against the truth, 0.5 ms, this small design puts both about 3.4σ
-    // high: its σ are optimistic with or without the attitude noise; docs/calibration.md, Limits.)
+    // offset only by its σ, and may not make it look better determined than without it (with the
+    // rate of the point's own segment as the derivative, the noise's rate inflates the time
+    // offset's column: σ 0.06 ms against 0.41 ms, estimate 2.80 ms against 1.87 ms;
+    // docs/validation/calibration.md, *The time offset is not biased by the attitude noise*).
+    // (Against the truth, 0.5 ms, this small design puts both about 3.4σ high: its σ are optimistic
+    // with or without the attitude noise; docs/calibration.md, Limits.)
     let (with, sigma_with) = time_offset_estimate(true);
     let (without, sigma_without) = time_offset_estimate(false);
     println!(

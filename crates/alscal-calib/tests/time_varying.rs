@@ -54,9 +54,8 @@ fn scenario() -> Scenario {
         cross_height: Some(900.0),
     };
     s.scanner.pulse_rate = 10_000.0;
-    // The calm air this test was built on (the default scenario's until session 6, which took its
-    // roll turbulence to 2°; with 2° the range bias here comes out 3.06σ off: the per-strip model's
-    // σ are not validated, docs/calibration.md, Limits).
+    // Calm air, roll σ 0.8° (the default scenario flies 2°; with 2° the range bias here comes out
+    // 3.06σ off: the per-strip model's σ are not validated, docs/calibration.md, Limits).
     s.dynamics.roll_sigma = 0.8;
     s.noise = NoiseConfig {
         gnss_position: [0.01, 0.01, 0.015],
@@ -345,7 +344,7 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
         assert!((mean - DRIFT[axis]).abs() <= 3.0 * sd);
     }
     // (b) Every system estimate within 3σ of the truth in the model's terms, or (for the quantities
-    // the issue gives a tolerance) within that tolerance: the boresight truth here carries the
+    // with an acceptance tolerance) within that tolerance: the boresight truth here carries the
     // strips' mean body-frame INS offset to first order (β, computed at each strip's middle), and the
     // cluster σ of the rotation about the scan axis (0.0002°) is a tenth of the 0.002° tolerance.
     let tolerance = |name: &str| -> f64 {
@@ -373,8 +372,8 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
             e.sigma
         );
     }
-    // The issue's tolerances where the design determines the quantity that well (3σ within it), as
-    // in tests/default_scenario.rs: 0.002° for the rotations, 1 cm for range bias and lever arm.
+    // The acceptance tolerances where the design determines the quantity that well (3σ within it),
+    // as in tests/default_scenario.rs: 0.002° for the rotations, 1 cm for range bias and lever arm.
     let mut checked = 0;
     for (p, tol) in [
         (Param::BoresightRoll, 0.002),
