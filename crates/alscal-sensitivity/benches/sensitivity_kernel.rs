@@ -1,8 +1,9 @@
 //! Criterion benchmark of the sensitivity kernel: for every one of the 21 parameter components,
 //! the exact displacement (perturbed equation) and the first-order one (analytic Jacobian), in
 //! east/north/up, accumulated into the survey statistics, over 1 million pulses of a nominal strip
-//! (1000 m, ±30°), on all cores; and the analytic Jacobian alone. The target is 2 million points per second on 2 cores;
-//! criterion prints the throughput in elements (points) per second.
+//! (1000 m, ±30°), on all cores; and the analytic Jacobian alone. The target is 2 million points
+//! per second on 2 cores (docs/validation/performance.md); criterion prints the throughput in
+//! elements (points) per second.
 use alscal_model::prelude::*;
 use alscal_sensitivity::analysis::SensitivityAnalysis;
 use alscal_sensitivity::budget::ErrorBudget;

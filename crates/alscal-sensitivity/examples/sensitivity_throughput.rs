@@ -3,7 +3,7 @@
 //! (from /proc/self/stat on Linux), which stays meaningful on a machine shared with other work.
 //!
 //! `cargo run --release -p alscal-sensitivity --example sensitivity_throughput [POINTS]` (default 1 million;
-//! the figure is for 10 million).
+//! docs/validation/performance.md gives the figure for 10 million).
 use alscal_model::prelude::*;
 use alscal_sensitivity::analysis::SensitivityAnalysis;
 use alscal_sensitivity::budget::ErrorBudget;

@@ -180,7 +180,7 @@ fn control_points_make_horizontal_offsets_estimable_with_a_second_altitude() {
         .expect("excluded over flat ground");
     assert!(ex.reason.starts_with("not determined"), "{}", ex.reason);
     // Control points see it, but from one altitude a north shift is also what a rotation about
-    // east does (H θ): the exclusion now names that partner and asks for a second altitude.
+    // east does (H θ): the exclusion names that partner and asks for a second altitude.
     let mut targets = flat.clone();
     targets.control_points = (0..6)
         .map(|i| ControlPoint {

@@ -2,9 +2,9 @@
 //! (1000 m above ground, 60 m/s, ±30° scan) with every random input of the model non-zero
 //! (GNSS, INS Euler angles, range + ppm, scan angle, boresight, both lever arms, time, the
 //! footprint with the vertical normal, and a 4-parameter calibration covariance), on all cores
-//! (rayon). Issue 7's target: 2 million points per second on this 2-core machine; criterion
-//! prints the throughput in elements (points) per second. A second case adds PCA normals
-//! (k-d tree, 12 neighbours) for 200 000 points.
+//! (rayon). The target: 2 million points per second on a 2-core machine
+//! (docs/validation/performance.md); criterion prints the throughput in elements (points) per
+//! second. A second case adds PCA normals (k-d tree, 12 neighbours) for 200 000 points.
 use alscal_model::prelude::*;
 use alscal_tpu::calibration::CalibrationCovariance;
 use alscal_tpu::model::Footprint;

@@ -77,10 +77,10 @@ fn las_files_are_described_as_their_sources_state() {
         v["gps_time"]["max"].as_f64().unwrap(),
     );
     assert!(t0 >= 400825.0 && t1 <= 400826.0);
-    // As laspy reads it: the points are not in time order; the first point is issue 5's
-    // 400825.80571932, the earliest time 400825.10568986 and the latest 400825.89946538.
-    // (alscal prints the shortest round-trip decimals; serde_json's default parser, used here,
-    // may land one ulp (6e-11 s at 4e5 s) off them: 1e-9 s.)
+    // As laspy reads it: the points are not in time order; the first point is the one leeward's
+    // tests state (tests/data/README.md), 400825.80571932, the earliest time 400825.10568986 and
+    // the latest 400825.89946538. (alscal prints the shortest round-trip decimals; serde_json's
+    // default parser, used here, may land one ulp (6e-11 s at 4e5 s) off them: 1e-9 s.)
     let near = |k: &str, t: f64| (v["gps_time"][k].as_f64().unwrap() - t).abs() < 1e-9;
     assert!(near("first_point", 400825.80571932) && near("last_point", 400825.12360973004));
     assert!(near("min", 400825.10568986) && near("max", 400825.89946538));

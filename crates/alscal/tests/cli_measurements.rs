@@ -158,8 +158,8 @@ fn leeward_round_trip_las_measurements_las_reproduces_the_coordinates() {
                 *w = w.max((a - b).abs());
             }
         }
-        // The bound: 1 mm beyond the LAS grids' resolution (half a step of the input's
-        // scale, half of the output's 0.1 mm). What remains after that is the model's rounding.
+        // The bound: 1 mm beyond the LAS grids' resolution (half a step of the input's scale, half
+        // of the output's 0.1 mm). What remains after that is the model's rounding.
         for k in 0..3 {
             let grid = 0.5 * (scale_in[k] + scale_out[k]);
             assert!(

@@ -127,7 +127,8 @@ fn survey_mode_writes_every_output_and_per_point_displacements_match_the_equatio
 
     // Per point: time,parameter,de,dn,du, 21 rows per point, each the exact displacement
     // P*(p + p_typ) − P of an independent georeferencing with the model, in ENU at P. Both are
-    // the same equation in double precision: 1e-7 m is rounding (the issue asks 0.1 mm).
+    // the same equation in double precision: 1e-7 m is rounding (the requirement is 0.1 mm,
+    // docs/validation/sensitivity.md).
     let text = std::fs::read_to_string(c.path("per_point.csv")).unwrap();
     let mut rows = text.lines();
     assert_eq!(rows.next(), Some("time,parameter,de,dn,du"));
