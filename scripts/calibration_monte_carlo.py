@@ -4,7 +4,8 @@
 Runs `alscal demo --seed N` for each seed (the same survey, another realisation of every random
 error and of the scene), reads each run's demo.json (estimate, truth, σ per parameter) and prints,
 per parameter, the RMS of (estimate − truth)/σ over the seeds (about 1 if σ is honest), the largest
-|ratio|, and how often issue 6's tolerance was met.
+|ratio|, and how often the demo's acceptance tolerance was met (docs/calibration.md, *The default
+scenario*).
 
 usage: calibration_monte_carlo.py ALSCAL FIRST_SEED LAST_SEED [--scenario FILE] [--output DIR]
 
@@ -59,7 +60,7 @@ def main():
                 tolerance[k][1] += 1
         print(f"seed {seed}: failed {demo['failed'] or 'nothing'}", flush=True)
     n = a.last - a.first + 1
-    print(f"\n{n} seeds, {failed_runs} with an issue-6 check failed; outputs in {out}")
+    print(f"\n{n} seeds, {failed_runs} with an acceptance check failed; outputs in {out}")
     print(f"{'parameter':40} {'n':>3} {'RMS (est−truth)/σ':>18} {'max |·|':>8}  tolerance met")
     for k, v in ratios.items():
         rms = math.sqrt(sum(x * x for x in v) / len(v))

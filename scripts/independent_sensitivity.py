@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""An independent check of `alscal sensitivity --per-point` (issue 3): the exact displacement
+"""An independent check of `alscal sensitivity --per-point`: the exact displacement
 P*(p + p_typ) - P of every parameter component, in east/north/up at P, from an implementation of
 MODEL.md sections 3-5 written here (the equation as in scripts/independent_georef.py; geodesy by
 PROJ through pyproj), on random trajectories and systems with every error non-zero, both trajectory

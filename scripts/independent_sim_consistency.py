@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 4's consistency, checked from outside: `alscal simulate` on small noise-free scenarios
+"""The simulator's consistency, checked from outside: `alscal simulate` on small noise-free scenarios
 (a sawtooth and a Palmer scanner, each trajectory reference), then MODEL.md section 4 in numpy
 (`model_ref.point`, PROJ for geodetic -> ECEF) applied to the simulator's recorded measurements
 (`measurements.csv`), its truth-rate navigation trajectory (`trajectory_truth.csv`) and the
@@ -77,6 +77,7 @@ for seed, pattern, fov, reference in [(1, "sawtooth", 60.0, "imu"), (2, "palmer"
         worst = max(worst, float(np.linalg.norm(p - np.array([float(t["x"]), float(t["y"]), float(t["z"])]))))
     print(f"{pattern:9s} {reference:8s}: {len(meas)} returns, worst |independent - truth| {worst * 1000:.6f} mm")
     overall = max(overall, worst)
-# The contract is 1 mm (issue 4); double-precision rounding of ECEF at 6400 km is ~1e-9 m.
+# The simulator's contract is 1 mm (docs/simulator.md, *Consistency*); double-precision rounding of
+# ECEF at 6400 km is ~1e-9 m.
 assert overall < 1e-3, overall
 print(f"independent MODEL.md implementation vs the simulator's truth: worst {overall * 1000:.6f} mm")
