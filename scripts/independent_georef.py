@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""An independent implementation of MODEL.md sections 3-4, run against `alscal georef` through
+"""An independent implementation of docs/model.md sections 3-4, run against `alscal georef` through
 its files (CSV in, CSV out), as the project's external checks do: random trajectories with
 headings crossing north, random systems with every error non-zero, both trajectory references,
 ranges 50 m - 6 km, scan angles +-75 deg, latitudes equator to 89 deg.
 
-Geodetic -> ECEF by PROJ (pyproj), rotations written out from MODEL.md, attitude interpolation
+Geodetic -> ECEF by PROJ (pyproj), rotations written out from docs/model.md, attitude interpolation
 by quaternion slerp written here. Usage: python3 scripts/independent_georef.py target/release/alscal
 """
 import math, os, random, subprocess, sys, tempfile
@@ -71,11 +71,11 @@ for case in range(40):
     out = np.genfromtxt(f"{d}/out.csv", delimiter=",", names=True)
     sysd = {"ref": ref, "aL": aL, "aG": aG, "mount": mount, "E": E, "V": V}
     for (t, rho, alpha, beta), row in zip(meas, out):
-        # MODEL.md section 4 in numpy (model_ref.point); the tilt and the pulse's along-track
+        # docs/model.md section 4 in numpy (model_ref.point); the tilt and the pulse's along-track
         # angle enter as two rotations about y.
         P = point(epochs, sysd, to_ecef, t, rho, alpha, beta)
         got = np.array([row["x"], row["y"], row["z"]])
         worst = max(worst, float(np.linalg.norm(got - P)))
         cases += 1
-print(f"independent MODEL.md implementation vs alscal georef: {cases} points, worst difference {worst * 1000:.6f} mm")
+print(f"independent implementation of docs/model.md vs alscal georef: {cases} points, worst difference {worst * 1000:.6f} mm")
 assert worst < 1e-3, worst

@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """An independent check of `alscal sensitivity --per-point`: the exact displacement
 P*(p + p_typ) - P of every parameter component, in east/north/up at P, from an implementation of
-MODEL.md sections 3-5 written here (the equation as in scripts/independent_georef.py; geodesy by
+docs/model.md sections 3-5 written here (the equation as in scripts/independent_georef.py; geodesy by
 PROJ through pyproj), on random trajectories and systems with every error non-zero, both trajectory
 references, ranges 50 m - 6 km, scan angles +-75 deg, latitudes to 89 deg, with the seed's typical
-values (MODEL.md section 4) or a random error budget.
+values (docs/model.md section 4) or a random error budget.
 
 Usage: python3 scripts/independent_sensitivity.py target/release/alscal
 """
@@ -21,7 +21,7 @@ from model_ref import Rx, Ry, Rz, rpy, mat_to_quat, quat_to_mat, slerp, ned_to_e
 
 to_geod = pyproj.Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
 
-# MODEL.md section 4: typical values (seed Table 4 and the project's choices).
+# docs/model.md section 4: typical values (seed Table 4 and the project's choices).
 TYPICAL = {"range_bias": 0.02, "range_scale_ppm": 20.0, "scan_angle_offset": 0.033,
            "scan_angle_scale_ppm": 100.0, "scan_plane_tilt": 0.02, "boresight": [0.3] * 3,
            "ins_attitude": [0.01] * 3, "lever_arm_scanner": [0.03] * 3, "lever_arm_antenna": [0.03] * 3,
@@ -138,5 +138,5 @@ for case in range(25):
             got = np.array([float(x) for x in row[2:5]])
             worst = max(worst, float(np.linalg.norm(got - expected)))
             rows_checked += 1
-print(f"independent MODEL.md sensitivity vs alscal --per-point: {rows_checked} rows, worst difference {worst * 1000:.6f} mm")
+print(f"independent sensitivity from docs/model.md vs alscal --per-point: {rows_checked} rows, worst difference {worst * 1000:.6f} mm")
 assert worst < 1e-4, worst

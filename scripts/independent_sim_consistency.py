@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The simulator's consistency, checked from outside: `alscal simulate` on small noise-free scenarios
-(a sawtooth and a Palmer scanner, each trajectory reference), then MODEL.md section 4 in numpy
+(a sawtooth and a Palmer scanner, each trajectory reference), then docs/model.md section 4 in numpy
 (`model_ref.point`, PROJ for geodetic -> ECEF) applied to the simulator's recorded measurements
 (`measurements.csv`), its truth-rate navigation trajectory (`trajectory_truth.csv`) and the
 injected errors (`truth.toml`) must give back the true hit points (`truth.csv`) to 1 mm.
@@ -80,4 +80,4 @@ for seed, pattern, fov, reference in [(1, "sawtooth", 60.0, "imu"), (2, "palmer"
 # The simulator's contract is 1 mm (docs/simulator.md, *Consistency*); double-precision rounding of
 # ECEF at 6400 km is ~1e-9 m.
 assert overall < 1e-3, overall
-print(f"independent MODEL.md implementation vs the simulator's truth: worst {overall * 1000:.6f} mm")
+print(f"independent implementation of docs/model.md vs the simulator's truth: worst {overall * 1000:.6f} mm")

@@ -1,4 +1,4 @@
-"""MODEL.md section 3 written out in numpy for the independent checks
+"""docs/model.md section 3 written out in numpy for the independent checks
 (`independent_georef.py`, `independent_sensitivity.py`): the elementary rotations, the project's
 Rz(yaw)·Ry(pitch)·Rx(roll) convention (degrees), quaternions and slerp for attitude interpolation,
 and the NED -> ECEF rotation from its column definition. Nothing here comes from alscal's Rust code.
@@ -57,7 +57,7 @@ def system_from_toml(doc):
     }
 
 def point(epochs, sysd, to_ecef, t, rho, alpha, beta=0.0, k=None):
-    """MODEL.md section 4 for one pulse: `epochs` rows (time, lat, lon, h, roll, pitch, heading),
+    """docs/model.md section 4 for one pulse: `epochs` rows (time, lat, lon, h, roll, pitch, heading),
     degrees; `to_ecef` a geodetic -> ECEF transform (pyproj); range m, scan angle and along-track
     angle degrees (the beam Ry(tilt) Ry(beta) (0, sin a, cos a)). `k` the epoch index if known."""
     E, V = sysd["E"], sysd["V"]

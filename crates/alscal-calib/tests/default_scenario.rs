@@ -6,7 +6,7 @@
 //! the chain end to end.
 //!
 //! The truth of each estimate is the combination of `truth.toml`'s values that the estimated
-//! parameter stands for (MODEL.md section 7); for the navigation errors (`ins_attitude`,
+//! parameter stands for (docs/model.md section 7); for the navigation errors (`ins_attitude`,
 //! `gnss_bias_ned`) plus the flight mean of their time-varying part over the strips
 //! (`Summary::navigation_error_mean`): over one flight a constant error and the mean of a slow one
 //! are the same thing, and no calibration can tell them apart.

@@ -1,5 +1,5 @@
-//! The level-flight identity of boresight yaw and the INS heading error (MODEL.md section 7) under
-//! stronger roll motion, with the navigation errors as random effects (docs/calibration.md,
+//! The level-flight identity of boresight yaw and the INS heading error (docs/model.md section 7)
+//! under stronger roll motion, with the navigation errors as random effects (docs/calibration.md,
 //! "Parameters: which, and merged").
 //!
 //! With roll turbulence of 2° and strips at 300 m the pairwise cosine of the two rotations' design

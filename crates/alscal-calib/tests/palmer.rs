@@ -1,7 +1,7 @@
 //! A Palmer (conical) scanner: each pulse has an along-track angle β, and the scan-angle offset
 //! turns the beam about the scanner's x axis before `R_y(ε + β)` while boresight roll turns it
 //! after; they differ by about `Δα·β` about the scanner's z axis, so they are not one parameter
-//! there (MODEL.md section 7 needs β = 0; docs/model.md, "The along-track angle"). Merged, the
+//! there (docs/model.md section 7 needs β = 0; its "The along-track angle"). Merged, the
 //! difference would put roll − offset 15σ (0.0006°) off here and bias the cross-track lever arm by
 //! 3.5σ on a Palmer version of the default scenario; kept apart, both are within 3σ.
 

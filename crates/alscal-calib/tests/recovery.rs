@@ -140,7 +140,7 @@ fn auto_calibration_recovers_injected_errors_over_flat_ground_and_gable_roofs() 
     let (survey, cal) = run(&s, &start, "auto");
     let cal = cal.unwrap();
     assert!(cal.converged, "{:?}", cal.warnings);
-    // MODEL.md section 7: the identical pairs are one estimate each, never split.
+    // docs/model.md section 7: the identical pairs are one estimate each, never split.
     let names: Vec<&str> = cal.estimates.iter().map(|e| e.name.as_str()).collect();
     assert!(names.contains(&"boresight.roll-scan_angle_offset"), "{names:?}");
     assert!(names.contains(&"boresight.pitch+scan_plane_tilt"), "{names:?}");

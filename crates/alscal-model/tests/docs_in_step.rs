@@ -6,7 +6,7 @@ fn parameter_table_matches_the_registry() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/parameters.md");
     let expected = format!(
         "# The systematic error parameters\n\n\
-         Generated from `alscal_model::params::SPECS` (MODEL.md section 4, seed Tables 3 and 4).\n\
+         Generated from `alscal_model::params::SPECS` ([model.md](model.md) section 4, seed Tables 3 and 4).\n\
          Values in system files and outputs use these units; components of vector keys are\n\
          `key.x|y|z` (lever arms), `key.n|e|d` (GNSS bias, INS attitude), `key.roll|pitch|yaw` (boresight).\n\n{}",
         alscal_model::params::markdown_table()

@@ -1,4 +1,4 @@
-//! The multi-sensor equation against a second, independent implementation of MODEL.md
+//! The multi-sensor equation against a second, independent implementation of docs/model.md
 //! sections 3 and 4, written here from the text with different building blocks: rotations
 //! from nalgebra's axis–angle constructor (not `rotation::rx/ry/rz`), attitude interpolation
 //! by nalgebra's `UnitQuaternion::slerp` (not the crate's own), geodetic → ECEF and the NED
@@ -55,7 +55,7 @@ struct Case {
     angle_deg: f64,
 }
 
-/// The reference: MODEL.md section 4's P*_W, evaluated directly.
+/// The reference: docs/model.md section 4's P*_W, evaluated directly.
 fn reference(c: &Case) -> Vector3<f64> {
     let e = &c.e;
     let tq = c.t + e[Param::TimeOffset];

@@ -129,7 +129,7 @@ fn wide_fov_or_sloped_roofs_decorrelate_them() {
     // |r| = mean(cos α)/rms(cos α): 1 − 1.5e-6 at ±5° and 1 − 1e-3 at ±30° for a uniform scan.
     // Sloped roofs seen off nadir see the beam direction and the vertical differently.
     assert!(1.0 - c30 > 100.0 * (1.0 - c5), "±30° {c30} vs ±5° {c5}");
-    // (MODEL.md section 7: even a good design keeps this pair above 0.95; what matters is that
+    // (docs/model.md section 7: even a good design keeps this pair above 0.95; what matters is that
     // 1 − |r| grows by orders of magnitude, so the standard deviations shrink.)
     assert!(1.0 - c_roofs > 2.0 * (1.0 - c30), "roofs {c_roofs} vs flat {c30}");
     assert!(1.0 - c_roofs > 1000.0 * (1.0 - c5), "roofs {c_roofs} vs ±5° {c5}");

@@ -24,7 +24,7 @@ fn default_scenario_is_worth_calibrating() {
         .collect();
     assert_eq!(dirs.len(), 2);
     // Two altitudes, each flown in both directions (what separates the along-track lever arm from
-    // boresight pitch: MODEL.md section 7).
+    // boresight pitch: docs/model.md section 7).
     // (Ellipsoidal heights: above the mean ground under each strip, which varies by metres.)
     let (lo, hi) = parallel.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
         (a.min(s.strip.height), b.max(s.strip.height))
