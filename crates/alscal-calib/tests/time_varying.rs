@@ -54,8 +54,8 @@ fn scenario() -> Scenario {
         cross_height: Some(900.0),
     };
     s.scanner.pulse_rate = 10_000.0;
-    // Calm air, roll σ 0.8° (the default scenario flies 2°; with 2° the range bias here comes out
-    // 3.06σ off: the per-strip model's σ are not validated, docs/calibration.md, Limits).
+    // Calm air, roll σ 0.8°: the flight the figures in docs/validation/calibration.md (*Per-strip
+    // corrections recover an injected drift and strip biases*) are for; the default scenario flies 2°.
     s.dynamics.roll_sigma = 0.8;
     s.noise = NoiseConfig {
         gnss_position: [0.01, 0.01, 0.015],
@@ -286,11 +286,11 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
     // constants (offsets) within 3σ or a physical tolerance: 0.005° for the INS offsets about the
     // horizontal axes (3 cm at 600 m), 0.015° about the vertical (a heading offset moves points only
     // sideways: 9 cm at the swath edge, seen only on slopes), 1.5 cm for the vertical GNSS offsets.
-    // The tolerance is needed: the σ of a strip's constants come from the few (about 8) 2-s clusters
-    // of that strip, where the sandwich estimate is biased low, and the constants share the errors of
-    // the global estimates they are deviations from (the range bias here is 2.4 cm off, at 2.9σ);
-    // in this run the edge strip's vertical offset is 12 mm (4.6σ with the per-strip small-sample
-    // factor) off, every other coefficient within 3σ. docs/calibration.md says so.
+    // The tolerance is a margin: the σ of a strip's constants come from the few (about 8) 2-s
+    // clusters of that strip, where the sandwich estimate is biased low, and the constants share the
+    // errors of the global estimates they are deviations from (the range bias here is 2.4 cm off, at
+    // 1.9σ); in this run every coefficient is within 3σ, the largest strip 4's vertical offset, 12 mm
+    // (2.9σ with the per-strip small-sample factor). docs/validation/calibration.md says so.
     for c in &tv.coefficients {
         let k = tv.model.strip_of(c.unknown.strip).unwrap();
         let axis = ["n", "e", "d"].iter().position(|a| *a == c.unknown.axis).unwrap();
@@ -346,7 +346,7 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
     // (b) Every system estimate within 3σ of the truth in the model's terms, or (for the quantities
     // with an acceptance tolerance) within that tolerance: the boresight truth here carries the
     // strips' mean body-frame INS offset to first order (β, computed at each strip's middle), and the
-    // cluster σ of the rotation about the scan axis (0.0002°) is a tenth of the 0.002° tolerance.
+    // cluster σ of the rotation about the scan axis (0.0003°) is about a tenth of the 0.002° tolerance.
     let tolerance = |name: &str| -> f64 {
         if name.starts_with("boresight") {
             0.002
