@@ -1,7 +1,7 @@
 //! A Palmer (conical) scanner: each pulse has an along-track angle β, and the scan-angle offset
 //! turns the beam about the scanner's x axis before `R_y(ε + β)` while boresight roll turns it
 //! after; they differ by about `Δα·β` about the scanner's z axis, so they are not one parameter
-//! there (MODEL.md section 7 needs β = 0; docs/model.md, "The along-track angle"). Merged, the
+//! there (docs/model.md section 7 needs β = 0; its "The along-track angle"). Merged, the
 //! difference would put roll − offset 15σ (0.0006°) off here and bias the cross-track lever arm by
 //! 3.5σ on a Palmer version of the default scenario; kept apart, both are within 3σ.
 
@@ -46,7 +46,8 @@ fn palmer_scan_angle_offset_is_estimated_apart_from_boresight_roll() {
     assert!(!(0..n).any(|i| has(i, Param::BoresightRoll) && has(i, Param::ScanAngleOffset)));
     let roll = (0..n).find(|&i| has(i, Param::BoresightRoll)).unwrap();
     let offset = (0..n).find(|&i| has(i, Param::ScanAngleOffset)).unwrap();
-    // The rotation about the scan axis (issue 6's quantity): roll − offset, with σ from the covariance.
+    // The rotation about the scan axis (an acceptance quantity, tolerance 0.002°): roll − offset,
+    // with σ from the covariance.
     let (combined, sigma) = cal.combination(&[(roll, 1.0), (offset, -1.0)]);
     let dev = combined - (value(roll) - value(offset));
     println!("roll − offset {combined:+.6} ± {sigma:.6} ({:+.2}σ)", dev / sigma);
