@@ -433,3 +433,79 @@ impl LasReader {
         Ok(out.len())
     }
 }
+/// The GPS times of a LAS file's points: points are rarely in time order (a LAS file is often
+/// tiled or sorted by return), so the span is from the earliest to the latest, and the times of
+/// the first and last points in file order are given apart.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LasTimeSpan {
+    /// Earliest time, s.
+    pub min: f64,
+    /// Latest time, s.
+    pub max: f64,
+    /// Time of the first point in file order (with a finite time), s.
+    pub first_point: f64,
+    /// Time of the last point in file order (with a finite time), s.
+    pub last_point: f64,
+}
+
+/// What a pass over a LAS file's points finds ([`LasReader::statistics`]).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct LasStatistics {
+    /// Points read.
+    pub points: u64,
+    /// Smallest and largest coordinates (file CRS), `None` without points.
+    pub bounds: Option<[[f64; 3]; 2]>,
+    /// Smallest and largest scan angle, degrees, `None` without points.
+    pub scan_angle_deg: Option<[f64; 2]>,
+    /// The finite GPS times, `None` when there are none (or the format has none).
+    pub gps_time: Option<LasTimeSpan>,
+    /// Points per point source id (strip).
+    pub strips: std::collections::BTreeMap<u16, u64>,
+    /// Points per return number.
+    pub returns: std::collections::BTreeMap<u8, u64>,
+}
+
+impl LasReader {
+    /// Reads every remaining point (in chunks, bounded memory) and returns what they hold.
+    pub fn statistics(&mut self) -> Result<LasStatistics> {
+        let mut buf = Vec::new();
+        let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut tfirst, mut tlast) = (None, None);
+        let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        let mut s = LasStatistics::default();
+        while self.next_chunk(&mut buf, 1 << 18)? > 0 {
+            for p in &buf {
+                if p.gps_time.is_finite() {
+                    tmin = tmin.min(p.gps_time);
+                    tmax = tmax.max(p.gps_time);
+                    tfirst.get_or_insert(p.gps_time);
+                    tlast = Some(p.gps_time);
+                }
+                amin = amin.min(p.scan_angle_deg);
+                amax = amax.max(p.scan_angle_deg);
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p.xyz[k]);
+                    hi[k] = hi[k].max(p.xyz[k]);
+                }
+                *s.strips.entry(p.point_source_id).or_default() += 1;
+                *s.returns.entry(p.return_number).or_default() += 1;
+            }
+            s.points += buf.len() as u64;
+        }
+        if s.points > 0 {
+            s.bounds = Some([lo, hi]);
+            s.scan_angle_deg = Some([amin, amax]);
+        }
+        if let (Some(first_point), Some(last_point)) = (tfirst, tlast) {
+            s.gps_time = Some(LasTimeSpan {
+                min: tmin,
+                max: tmax,
+                first_point,
+                last_point,
+            });
+        }
+        Ok(s)
+    }
+}

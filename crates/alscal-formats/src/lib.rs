@@ -8,7 +8,8 @@
 //! - [`las`]: LAS 1.4 / LAZ output (with extra bytes); [`las_read`]: LAS 1.0–1.4 / LAZ input, any
 //!   point format, streamed; [`crs`]: coordinate systems (output fast path, input from LAS VLRs);
 //! - [`gpstime`]: GPS seconds of the week and adjusted standard GPS time;
-//! - [`atomic`]: every output is written to a temporary file and renamed when complete.
+//! - [`atomic`]: every output is written to a temporary file and renamed when complete;
+//! - [`progress`]: how a long run over a file reports its progress.
 //!
 //! Every error names the file, and the record where there is one ([`FormatError`]).
 #![warn(missing_docs)]
@@ -23,9 +24,18 @@ pub mod las_read;
 pub mod measurements;
 pub mod navnoise;
 pub mod param_table;
+pub mod progress;
 pub mod sbet;
 pub mod smrmsg;
 pub mod system;
 pub mod trajectory;
 
 pub use error::FormatError;
+
+/// A file's extension in lower case (`""` without one): how alscal tells its formats apart.
+pub fn extension(path: &std::path::Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default()
+}

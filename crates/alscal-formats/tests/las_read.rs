@@ -211,3 +211,32 @@ fn scaled_extra_bytes_read_as_laspy_reads_them() {
         assert!(vals[i * k + 3].is_nan(), "arrays are not decoded");
     }
 }
+
+#[test]
+fn statistics_agree_with_the_points_they_summarise() {
+    for name in ["mvk-thin.las", "test1_4.las", "32-1-472-150-76.laz"] {
+        let path = repo().join("tests/data/las").join(name);
+        let (_, points) = read_all(&path, 1 << 20);
+        let s = LasReader::open(&path).unwrap().statistics().unwrap();
+        assert_eq!(s.points, points.len() as u64, "{name}");
+        let [lo, hi] = s.bounds.unwrap();
+        for p in &points {
+            for k in 0..3 {
+                assert!(lo[k] <= p.xyz[k] && p.xyz[k] <= hi[k], "{name}");
+            }
+        }
+        assert!(points.iter().any(|p| p.xyz[2] == lo[2]) && points.iter().any(|p| p.xyz[2] == hi[2]));
+        assert_eq!(s.strips.values().sum::<u64>(), s.points);
+        assert_eq!(s.returns.values().sum::<u64>(), s.points);
+        let times: Vec<f64> = points.iter().map(|p| p.gps_time).filter(|t| t.is_finite()).collect();
+        match s.gps_time {
+            Some(t) => {
+                assert_eq!(t.first_point, times[0]);
+                assert_eq!(t.last_point, *times.last().unwrap());
+                assert_eq!(t.min, times.iter().cloned().fold(f64::INFINITY, f64::min));
+                assert_eq!(t.max, times.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+            }
+            None => assert!(times.is_empty(), "{name}"),
+        }
+    }
+}

@@ -42,3 +42,14 @@ pub enum ModelError {
     #[error("a trajectory needs at least 2 records, got {0}")]
     TooFewRecords(usize),
 }
+
+impl ModelError {
+    /// What is wrong, for a message that names the record itself: a non-finite value by its
+    /// field alone (`range is not finite (NaN)`), any other error as it reads.
+    pub fn problem(&self) -> String {
+        match self {
+            ModelError::NonFinite { field, value, .. } => format!("{field} is not finite ({value})"),
+            other => other.to_string(),
+        }
+    }
+}

@@ -204,21 +204,15 @@ mod tests {
     use super::*;
     use crate::trajectory::TrajectorySample;
 
+    /// Level flight due north at 1000 m over the equator.
     fn level_flight() -> Trajectory {
-        Trajectory::new(vec![
-            TrajectorySample {
-                time: 0.0,
-                height: 1000.0,
-                ..Default::default()
-            },
-            TrajectorySample {
-                time: 1.0,
-                lat: 1e-5,
-                height: 1000.0,
-                ..Default::default()
-            },
-        ])
-        .unwrap()
+        let at = |time: f64, lat: f64| TrajectorySample {
+            time,
+            lat,
+            height: 1000.0,
+            ..Default::default()
+        };
+        Trajectory::new(vec![at(0.0, 0.0), at(1.0, 1e-5)]).unwrap()
     }
 
     #[test]

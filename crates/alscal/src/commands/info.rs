@@ -3,7 +3,7 @@
 //! or JSON with `--json`.
 
 use alscal_formats::gpstime::{adjusted_to_week_seconds, TimeScale};
-use alscal_formats::las_read::LasReader;
+use alscal_formats::las_read::{LasInfo, LasReader, LasTimeSpan};
 use alscal_formats::measurements::{is_binary, MeasurementReader};
 use alscal_formats::sbet::read_sbet;
 use alscal_formats::smrmsg::read_smrmsg;
@@ -50,20 +50,13 @@ pub fn run(a: InfoArgs) -> Result<()> {
     }
 }
 
-fn ext(path: &Path) -> String {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .unwrap_or_default()
-}
-
 /// The description of a file as JSON.
 pub fn describe(path: &Path) -> Result<Value> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
-    let mut v = match ext(path).as_str() {
+    let mut v = match alscal_formats::extension(path).as_str() {
         "las" | "laz" => las(path)?,
         "alsm" => measurements(path)?,
         "toml" => system(path)?,
@@ -126,33 +119,7 @@ fn time_json(scale: TimeScale, first: f64, last: f64) -> Value {
 fn las(path: &Path) -> Result<Value> {
     let mut r = LasReader::open(path)?;
     let info = r.info().clone();
-    let mut buf = Vec::new();
-    let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
-    // Times of the first and last point in file order (not the earliest and latest).
-    let (mut tfirst, mut tlast) = (None, None);
-    let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    let mut strips: BTreeMap<u16, u64> = BTreeMap::new();
-    let mut returns: BTreeMap<u8, u64> = BTreeMap::new();
-    while r.next_chunk(&mut buf, 1 << 18)? > 0 {
-        for p in &buf {
-            if p.gps_time.is_finite() {
-                tmin = tmin.min(p.gps_time);
-                tmax = tmax.max(p.gps_time);
-                tfirst.get_or_insert(p.gps_time);
-                tlast = Some(p.gps_time);
-            }
-            amin = amin.min(p.scan_angle_deg);
-            amax = amax.max(p.scan_angle_deg);
-            for k in 0..3 {
-                lo[k] = lo[k].min(p.xyz[k]);
-                hi[k] = hi[k].max(p.xyz[k]);
-            }
-            *strips.entry(p.point_source_id).or_default() += 1;
-            *returns.entry(p.return_number).or_default() += 1;
-        }
-    }
+    let st = r.statistics()?;
     let crs = match &info.crs {
         Ok(c) => json!({
             "epsg": c.epsg,
@@ -166,56 +133,33 @@ fn las(path: &Path) -> Result<Value> {
         }),
         Err(e) => json!({ "error": e }),
     };
-    let n = r.records_read();
+    let (lo, hi) = match st.bounds {
+        Some([lo, hi]) => (json!(lo), json!(hi)),
+        None => (Value::Null, Value::Null),
+    };
+    let (amin, amax) = match st.scan_angle_deg {
+        Some([a, b]) => (json!(a), json!(b)),
+        None => (Value::Null, Value::Null),
+    };
     let mut v = json!({
         "kind": if info.compressed { "LAZ" } else { "LAS" },
         "version": format!("{}.{}", info.version.0, info.version.1),
         "point_format": info.point_format,
         "points": info.points,
         "crs": crs,
-        "bounds": {"min": if n > 0 { json!(lo) } else { Value::Null }, "max": if n > 0 { json!(hi) } else { Value::Null }},
+        "bounds": {"min": lo, "max": hi},
         "header_bounds": {"min": info.bounds[0], "max": info.bounds[1]},
         "scale": info.scale,
         "offset": info.offset,
-        "scan_angle_deg": {"min": if n > 0 { json!(amin) } else { Value::Null }, "max": if n > 0 { json!(amax) } else { Value::Null }},
-        "strips": strips.iter().map(|(id, c)| json!({"point_source_id": id, "points": c})).collect::<Vec<_>>(),
-        "returns": returns.iter().map(|(r, c)| json!({"return_number": r, "points": c})).collect::<Vec<_>>(),
+        "scan_angle_deg": {"min": amin, "max": amax},
+        "strips": st.strips.iter().map(|(id, c)| json!({"point_source_id": id, "points": c})).collect::<Vec<_>>(),
+        "returns": st.returns.iter().map(|(r, c)| json!({"return_number": r, "points": c})).collect::<Vec<_>>(),
         "system_identifier": info.system_identifier,
         "generating_software": info.generating_software,
     });
-    v["gps_time"] = if info.has_gps_time && tmin.is_finite() {
-        // Points are rarely in time order (a LAS file is often tiled or sorted by return):
-        // the span is from the earliest to the latest time, and the first and last points' times
-        // are given apart.
-        let mut t = json!({
-            "scale": info.time_scale,
-            "min": tmin,
-            "max": tmax,
-            "span_s": tmax - tmin,
-            "first_point": tfirst,
-            "last_point": tlast,
-        });
-        if info.time_scale == TimeScale::AdjustedStandard {
-            let (week, sow) = adjusted_to_week_seconds(tmin);
-            let (week_max, _) = adjusted_to_week_seconds(tmax);
-            t["gps_week"] = json!(week);
-            t["min_seconds_of_week"] = json!(sow);
-            if week_max != week {
-                t["gps_week_of_max"] = json!(week_max);
-            }
-        }
-        // The global-encoding bit is sometimes wrong: say so when the times contradict it.
-        let looks = TimeScale::guess_from_times(tmin, tmax);
-        if looks != info.time_scale {
-            t["warning"] = json!(format!(
-                "the header's global encoding says {} but the times look like {}",
-                info.time_scale.describe(),
-                looks.describe()
-            ));
-        }
-        t
-    } else {
-        Value::Null
+    v["gps_time"] = match st.gps_time.filter(|_| info.has_gps_time) {
+        Some(span) => las_times(&info, span),
+        None => Value::Null,
     };
     if !info.extra_bytes.is_empty() || info.extra_bytes_len > 0 {
         v["extra_bytes"] = json!(info.extra_bytes);
@@ -224,6 +168,39 @@ fn las(path: &Path) -> Result<Value> {
         }
     }
     Ok(v)
+}
+
+/// The GPS times of a LAS file as JSON, with the GPS week for adjusted standard time and a
+/// warning when the times contradict the header's time scale.
+fn las_times(info: &LasInfo, span: LasTimeSpan) -> Value {
+    let (tmin, tmax) = (span.min, span.max);
+    let mut t = json!({
+        "scale": info.time_scale,
+        "min": tmin,
+        "max": tmax,
+        "span_s": tmax - tmin,
+        "first_point": span.first_point,
+        "last_point": span.last_point,
+    });
+    if info.time_scale == TimeScale::AdjustedStandard {
+        let (week, sow) = adjusted_to_week_seconds(tmin);
+        let (week_max, _) = adjusted_to_week_seconds(tmax);
+        t["gps_week"] = json!(week);
+        t["min_seconds_of_week"] = json!(sow);
+        if week_max != week {
+            t["gps_week_of_max"] = json!(week_max);
+        }
+    }
+    // The global-encoding bit is sometimes wrong: say so when the times contradict it.
+    let looks = TimeScale::guess_from_times(tmin, tmax);
+    if looks != info.time_scale {
+        t["warning"] = json!(format!(
+            "the header's global encoding says {} but the times look like {}",
+            info.time_scale.describe(),
+            looks.describe()
+        ));
+    }
+    t
 }
 
 /// Records, span, median rate and gaps of a list of times.
