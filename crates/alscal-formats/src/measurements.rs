@@ -302,6 +302,30 @@ impl MeasurementReader {
         self.read
     }
 
+    /// Reads every remaining measurement with its strip: the file's strip column, or without
+    /// one, strips split where the time jumps by more than [`STRIP_GAP_S`]
+    /// ([`strips_by_time_gaps`]).
+    pub fn read_strips(mut self) -> Result<StripMeasurements> {
+        let has_strip = self.columns().strip;
+        let mut measurements = Vec::new();
+        let mut strips = Vec::new();
+        let mut chunk: Vec<MeasurementRecord> = Vec::new();
+        loop {
+            chunk.clear();
+            if self.next_chunk(&mut chunk, 1 << 17)? == 0 {
+                break;
+            }
+            for r in &chunk {
+                measurements.push(r.measurement());
+                strips.push(r.strip);
+            }
+        }
+        if !has_strip {
+            strips = strips_by_time_gaps(&measurements);
+        }
+        Ok(StripMeasurements { measurements, strips })
+    }
+
     /// Replaces `out`'s contents with up to `max` further records; returns how many (0 at the end).
     pub fn next_chunk(&mut self, out: &mut Vec<MeasurementRecord>, max: usize) -> Result<usize> {
         out.clear();
@@ -523,6 +547,36 @@ impl MeasurementWriter {
     }
 }
 
+/// For measurements without a strip column, a time gap longer than this (seconds) between
+/// consecutive measurements starts a new strip: pulses come every few microseconds within a
+/// strip, and the turn between two strips takes tens of seconds.
+pub const STRIP_GAP_S: f64 = 2.0;
+
+/// The measurements of a survey and the strip (flight line) of each.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct StripMeasurements {
+    /// The measurements, in file order.
+    pub measurements: Vec<Measurement>,
+    /// The strip of each.
+    pub strips: Vec<u16>,
+}
+
+/// Strips 0, 1, 2, … for measurements in time order: each gap of more than [`STRIP_GAP_S`]
+/// seconds starts the next (the count stops at 65 535).
+pub fn strips_by_time_gaps(measurements: &[Measurement]) -> Vec<u16> {
+    let mut strip = 0u16;
+    measurements
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            if i > 0 && m.time - measurements[i - 1].time > STRIP_GAP_S {
+                strip = strip.saturating_add(1);
+            }
+            strip
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -637,5 +691,28 @@ mod tests {
         std::fs::write(&path, &bytes[..bytes.len() - 5]).unwrap();
         let e = MeasurementReader::open(&path).unwrap_err().to_string();
         assert!(e.contains("truncated"), "{e}");
+    }
+
+    #[test]
+    fn a_time_gap_of_more_than_two_seconds_starts_a_strip() {
+        let m = |time: f64| Measurement::in_plane(time, 100.0, 0.0);
+        let ms: Vec<Measurement> = [0.0, 0.5, 2.5, 4.6, 4.7, 40.0].iter().map(|t| m(*t)).collect();
+        // 0.5 → 2.5 is exactly 2 s: the same strip; 2.5 → 4.6 and 4.7 → 40 are gaps.
+        assert_eq!(strips_by_time_gaps(&ms), vec![0, 0, 0, 1, 1, 2]);
+        assert!(strips_by_time_gaps(&[]).is_empty());
+    }
+
+    #[test]
+    fn read_strips_keeps_the_strip_column_or_splits_by_time() {
+        let dir = tempfile::tempdir().unwrap();
+        let with = dir.path().join("with.csv");
+        std::fs::write(&with, "time,range,scan_angle,strip\n0.0,100,0,7\n10.0,100,0,7\n").unwrap();
+        let s = MeasurementReader::open(&with).unwrap().read_strips().unwrap();
+        assert_eq!(s.strips, vec![7, 7]);
+        let without = dir.path().join("without.csv");
+        std::fs::write(&without, "time,range,scan_angle\n0.0,100,0\n10.0,100,0\n10.1,100,0\n").unwrap();
+        let s = MeasurementReader::open(&without).unwrap().read_strips().unwrap();
+        assert_eq!(s.strips, vec![0, 1, 1]);
+        assert_eq!(s.measurements[2].time, 10.1);
     }
 }

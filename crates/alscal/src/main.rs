@@ -8,7 +8,6 @@
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod commands;
-mod pipeline;
 mod progress;
 
 use clap::{Parser, Subcommand};

@@ -1,6 +1,7 @@
 //! `alscal calibrate`: estimate the systematic errors from the strips' overlaps (and control
-//! targets), write the calibrated system file and a report (issue 6; docs/calibration.md).
+//! targets), write the calibrated system file and a report (docs/calibration.md).
 
+use crate::progress::Bar;
 use alscal_calib::adjust::{calibrate_tv, Calibration, Robust, Settings};
 use alscal_calib::control::read_control;
 use alscal_calib::report::{corrected_trajectory, corrections_csv, html, CalibrationDocument};
@@ -9,10 +10,12 @@ use alscal_calib::timevarying::TvRequest;
 use alscal_calib::{ParamChoice, Survey};
 use alscal_formats::atomic::write_atomic;
 use alscal_formats::crs::CrsRequest;
-use alscal_formats::measurements::{MeasurementReader, MeasurementRecord};
+use alscal_formats::measurements::{MeasurementReader, StripMeasurements};
 use alscal_formats::system::{read_system, write_system};
 use alscal_formats::trajectory::read_trajectory;
 use alscal_formats::trajectory::write_trajectory_csv;
+use alscal_georef::georeference::{georeference, GeorefOptions};
+use alscal_georef::recover::{recover_file, RecoveryJob};
 use alscal_model::prelude::*;
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
@@ -140,34 +143,11 @@ pub enum RobustArg {
     None,
 }
 
-/// Reads the measurements and their strips (from the strip column, or by time gaps of over 2 s).
-pub fn read_measurements(path: &Path) -> Result<(Vec<Measurement>, Vec<u16>)> {
-    let mut reader = MeasurementReader::open(path).with_context(|| format!("reading {}", path.display()))?;
-    let has_strip = reader.columns().strip;
-    let mut ms = Vec::new();
-    let mut strips = Vec::new();
-    let mut chunk: Vec<MeasurementRecord> = Vec::new();
-    loop {
-        chunk.clear();
-        let n = reader.next_chunk(&mut chunk, 1 << 17)?;
-        if n == 0 {
-            break;
-        }
-        for r in &chunk {
-            ms.push(r.measurement());
-            strips.push(r.strip);
-        }
-    }
-    if !has_strip {
-        let mut s = 0u16;
-        for i in 0..ms.len() {
-            if i > 0 && ms[i].time - ms[i - 1].time > 2.0 {
-                s = s.saturating_add(1);
-            }
-            strips[i] = s;
-        }
-    }
-    Ok((ms, strips))
+/// Reads the measurements and their strips (the strip column, or split by time gaps:
+/// `alscal_formats::measurements::strips_by_time_gaps`).
+pub fn read_measurements(path: &Path) -> Result<StripMeasurements> {
+    let reader = MeasurementReader::open(path).with_context(|| format!("reading {}", path.display()))?;
+    Ok(reader.read_strips()?)
 }
 
 /// Runs a calibration and writes its outputs; returns the result and the discrepancies.
@@ -230,25 +210,24 @@ pub fn calibrate_and_write_tv(
 /// Runs the command.
 pub fn run(a: CalibrateArgs) -> Result<()> {
     // LAS input: recover the measurements of each file by reverse georeferencing with the
-    // system file (alscal measurements), into DIR/las-measurements/, then calibrate those.
+    // system file (as alscal measurements), into DIR/las-measurements/, then calibrate those.
     let mut recovered = None;
     if !a.las.is_empty() {
         let dir = a.output.join("las-measurements");
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         let mut all: (Vec<Measurement>, Vec<u16>) = (Vec::new(), Vec::new());
         for (k, las) in a.las.iter().enumerate() {
-            let out = dir.join(format!("strip{k}.alsm"));
-            crate::commands::measurements::run(crate::commands::measurements::MeasurementsArgs {
+            let job = RecoveryJob {
                 las: las.clone(),
                 trajectory: a.trajectory.clone(),
                 system: a.system.clone(),
-                output: out.clone(),
+                output: dir.join(format!("strip{k}.alsm")),
                 gps_week: a.gps_week,
-                quiet: true,
-            })
-            .with_context(|| format!("recovering measurements from {}", las.display()))?;
-            let (ms, strips) = read_measurements(&out)?;
-            all.0.extend(ms);
+            };
+            recover_file(&job, &mut Bar::new("measurements", true))
+                .with_context(|| format!("recovering measurements from {}", las.display()))?;
+            let StripMeasurements { measurements, strips } = read_measurements(&job.output)?;
+            all.0.extend(measurements);
             if a.las.len() > 1 {
                 all.1.extend(std::iter::repeat_n(k as u16, strips.len()));
             } else {
@@ -270,7 +249,10 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let system = read_system(&a.system).with_context(|| format!("reading {}", a.system.display()))?;
     let (ms, strips) = match recovered {
         Some(r) => r,
-        None => read_measurements(&mpath)?,
+        None => {
+            let s = read_measurements(&mpath)?;
+            (s.measurements, s.strips)
+        }
     };
     if !a.quiet {
         eprintln!("calibrate: {} measurements in {} strip(s)", ms.len(), {
@@ -335,7 +317,17 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             ))?,
             None => trajectory.clone(),
         };
-        crate::pipeline::georeference(&traj, &cal.system, reader, out, CrsRequest::Utm(None), a.quiet)?;
+        let options = GeorefOptions {
+            crs: CrsRequest::Utm(None),
+        };
+        georeference(
+            &traj,
+            &cal.system,
+            reader,
+            out,
+            &options,
+            &mut Bar::new("georef", a.quiet),
+        )?;
     }
     print_summary(&cal, &before, &after, &a.output);
     Ok(())

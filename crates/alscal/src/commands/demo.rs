@@ -118,8 +118,8 @@ pub fn run(a: DemoArgs) -> Result<()> {
     let t = Instant::now();
     let cal_dir = a.output.join("calibration");
     let trajectory = read_trajectory(sim_dir.join("trajectory.sbet"))?;
-    let (ms, strips) = read_measurements(&sim_dir.join("measurements.alsm"))?;
-    let survey = Survey::new(trajectory, ms, strips, &sim.nominal_system)?;
+    let strips = read_measurements(&sim_dir.join("measurements.alsm"))?;
+    let survey = Survey::new(trajectory, strips.measurements, strips.strips, &sim.nominal_system)?;
     let control_path = sim_dir.join("control.csv");
     let control = if control_path.is_file() {
         let zone = alscal_sim::control::control_zone(&sim);

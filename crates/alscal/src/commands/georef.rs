@@ -1,10 +1,11 @@
 //! `alscal georef`: measurements + trajectory + system file → 3D points.
 
-use crate::pipeline::georeference;
+use crate::progress::Bar;
 use alscal_formats::crs::CrsRequest;
 use alscal_formats::measurements::MeasurementReader;
 use alscal_formats::system::read_system;
 use alscal_formats::trajectory::read_trajectory;
+use alscal_georef::georeference::{georeference, GeorefOptions};
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -53,7 +54,14 @@ pub fn run(a: GeorefArgs) -> Result<()> {
     let system = read_system(&a.system)?;
     let trajectory = read_trajectory(&a.trajectory)?;
     let reader = MeasurementReader::open(&a.measurements)?;
-    let summary = georeference(&trajectory, &system, reader, &a.output, crs, a.quiet)?;
+    let summary = georeference(
+        &trajectory,
+        &system,
+        reader,
+        &a.output,
+        &GeorefOptions { crs },
+        &mut Bar::new("georef", a.quiet),
+    )?;
     if !a.quiet {
         eprintln!(
             "{} points -> {} (EPSG:{})",

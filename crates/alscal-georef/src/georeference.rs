@@ -1,14 +1,15 @@
-//! The streaming georeferencing pipeline shared by `georef` and `demo`: measurements are
-//! read in chunks, georeferenced in parallel (rayon, one trajectory-segment hint per
-//! sub-chunk, no allocation per point), and written in order, so memory stays bounded by
-//! the chunk size whatever the input size.
+//! Georeferencing a measurement file (the seed's eq. 2 with every systematic error of the system):
+//! measurements are read in chunks by a reader thread, georeferenced in parallel (rayon, one
+//! trajectory-segment hint per sub-chunk, no allocation per point), and written in order (LAS/LAZ
+//! by a writer thread), so memory stays bounded by the chunk size whatever the input size.
 
+use crate::error::GeorefError;
 use alscal_formats::atomic::AtomicFile;
 use alscal_formats::crs::{Crs, CrsRequest};
 use alscal_formats::las::{LasPoint, LasWriter};
 use alscal_formats::measurements::{Columns, MeasurementReader, MeasurementRecord};
+use alscal_formats::progress::Progress;
 use alscal_model::prelude::*;
-use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::io::Write;
@@ -44,17 +45,17 @@ enum Sink {
 /// The LAS writer thread and its queue.
 struct LasThread {
     tx: Option<std::sync::mpsc::SyncSender<Vec<LasPoint>>>,
-    writer: Option<std::thread::JoinHandle<Result<LasWriter>>>,
+    writer: Option<std::thread::JoinHandle<Result<LasWriter, GeorefError>>>,
 }
 
 impl LasThread {
     /// Closes the queue and takes the thread's result.
-    fn join(&mut self) -> Result<Option<LasWriter>> {
+    fn join(&mut self) -> Result<Option<LasWriter>, GeorefError> {
         drop(self.tx.take());
         match self.writer.take() {
             Some(h) => h
                 .join()
-                .map_err(|_| anyhow::anyhow!("the LAS writer thread panicked"))?
+                .map_err(|_| GeorefError::Thread { what: "LAS writer" })?
                 .map(Some),
             None => Ok(None),
         }
@@ -69,14 +70,6 @@ impl Drop for LasThread {
     }
 }
 
-/// Why a point has no coordinates in `crs`.
-fn unprojectable(crs: &Crs) -> String {
-    format!(
-        "the point lies outside the domain of the output CRS EPSG:{}",
-        crs.epsg()
-    )
-}
-
 /// LAS coordinates of a point: as [`Crs::coordinates`], except that a geographic LAS stores
 /// longitude as x and latitude as y (ASPRS LAS 1.4, and what laspy and PDAL expect).
 #[inline]
@@ -89,29 +82,45 @@ fn las_xyz(crs: &Crs, p: &Vector<Ecef>) -> [f64; 3] {
 }
 
 /// Output kind from the extension.
-fn output_kind(path: &Path) -> Result<&'static str> {
-    match path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-    {
-        Some(e) if e == "csv" => Ok("csv"),
-        Some(e) if e == "las" => Ok("las"),
-        Some(e) if e == "laz" => Ok("laz"),
-        _ => bail!("{}: output must end in .csv, .las or .laz", path.display()),
+fn output_kind(path: &Path) -> Result<&'static str, GeorefError> {
+    match alscal_formats::extension(path).as_str() {
+        "csv" => Ok("csv"),
+        "las" => Ok("las"),
+        "laz" => Ok("laz"),
+        _ => Err(GeorefError::OutputKind {
+            path: path.to_owned(),
+            expected: ".csv, .las or .laz",
+        }),
     }
 }
 
-/// Georeferences every measurement of `reader` into `output`.
+/// How to georeference.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct GeorefOptions {
+    /// The output coordinate system (resolved at the first point: the UTM zone of the first
+    /// point for `utm`).
+    pub crs: CrsRequest,
+}
+
+/// Georeferences every measurement of `reader` with `trajectory` and `system` into `output`:
+/// `.csv` (time, the CRS's three coordinates, then the input's intensity, return number and strip
+/// columns when it has them) or `.las`/`.laz` (LAS 1.4, point format 6, WKT CRS). Progress counts
+/// measurements. The first measurement that cannot be georeferenced (not finite, outside the
+/// trajectory) or projected stops the run, naming its record; nothing is left at `output` then.
 pub fn georeference(
     trajectory: &Trajectory,
     system: &SystemModel,
     mut reader: MeasurementReader,
     output: &Path,
-    crs: CrsRequest,
-    quiet: bool,
-) -> Result<GeorefSummary> {
+    options: &GeorefOptions,
+    progress: &mut dyn Progress,
+) -> Result<GeorefSummary, GeorefError> {
     let kind = output_kind(output)?;
+    let crs = options.crs;
+    let io = |source| GeorefError::Io {
+        path: output.to_owned(),
+        source,
+    };
     let geo = Georeferencer::new(system);
     // The attributes carried to the output (the along-track angle is a measurement, not carried).
     let columns = alscal_formats::measurements::Columns {
@@ -119,7 +128,7 @@ pub fn georeference(
         ..reader.columns()
     };
     let input = reader.path().to_path_buf();
-    let pb = crate::progress::bar(reader.total(), "georef", quiet);
+    progress.start(reader.total());
     // A reader thread keeps the next chunks coming while this one is computed and written.
     let (tx, rx) = std::sync::mpsc::sync_channel::<alscal_formats::error::Result<Vec<MeasurementRecord>>>(2);
     let reading = std::thread::spawn(move || loop {
@@ -161,26 +170,26 @@ pub fn georeference(
                 None
             })
             .min_by_key(|(i, _)| *i);
-        if let Some((i, e)) = failure {
-            let detail = match e {
-                ModelError::NonFinite { field, value, .. } => format!("{field} is not finite ({value})"),
-                other => other.to_string(),
-            };
-            bail!("{}: record {}: {detail}", input.display(), base + i as u64 + 1);
+        if let Some((i, source)) = failure {
+            return Err(GeorefError::Record {
+                path: input,
+                record: base + i as u64 + 1,
+                source,
+            });
         }
         let crs = *resolved.get_or_insert_with(|| crs.resolve(&Vector::from_array(points[0])));
         if sink.is_none() {
             sink = Some(match kind {
                 "csv" => {
                     let mut file = AtomicFile::create(output)?;
-                    let f = file.file().try_clone().with_context(|| output.display().to_string())?;
+                    let f = file.file().try_clone().map_err(io)?;
                     let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
                     let mut header = format!("time,{}", crs.columns().join(","));
                     for c in columns.names() {
                         header.push(',');
                         header.push_str(c);
                     }
-                    writeln!(out, "{header}").with_context(|| output.display().to_string())?;
+                    writeln!(out, "{header}").map_err(io)?;
                     Sink::Csv {
                         file,
                         out,
@@ -191,7 +200,7 @@ pub fn georeference(
                 _ => {
                     let mut w = LasWriter::create(output, crs)?;
                     let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<LasPoint>>(1);
-                    let writer = std::thread::spawn(move || -> Result<LasWriter> {
+                    let writer = std::thread::spawn(move || -> Result<LasWriter, GeorefError> {
                         for buf in rx.iter() {
                             w.write(&buf)?;
                         }
@@ -243,11 +252,14 @@ pub fn georeference(
                             !c.iter().all(|v| v.is_finite())
                         })
                         .unwrap_or(first);
-                    bail!("{}: record {}: {}", input.display(), at + 1, unprojectable(&crs));
+                    return Err(GeorefError::Unprojectable {
+                        path: input,
+                        record: at as u64 + 1,
+                        epsg: crs.epsg(),
+                    });
                 }
                 for s in text.iter() {
-                    out.write_all(s.as_bytes())
-                        .with_context(|| output.display().to_string())?;
+                    out.write_all(s.as_bytes()).map_err(io)?;
                 }
             }
             Sink::Las(las) => {
@@ -266,32 +278,33 @@ pub fn georeference(
                     })
                     .collect_into_vec(&mut buf);
                 if let Some(i) = buf.par_iter().position_first(|p| !p.xyz.iter().all(|v| v.is_finite())) {
-                    bail!(
-                        "{}: record {}: {}",
-                        input.display(),
-                        base + i as u64 + 1,
-                        unprojectable(&crs)
-                    );
+                    return Err(GeorefError::Unprojectable {
+                        path: input,
+                        record: base + i as u64 + 1,
+                        epsg: crs.epsg(),
+                    });
                 }
                 let sent = las.tx.as_ref().map(|t| t.send(buf).is_ok()).unwrap_or(false);
                 if !sent {
                     // The writer stopped on an error: report it.
                     las.join()?;
-                    bail!("{}: the LAS writer stopped", output.display());
+                    return Err(GeorefError::WriterStopped {
+                        path: output.to_owned(),
+                    });
                 }
             }
         }
         done += n as u64;
-        pb.set_position(done);
+        progress.set_position(done);
     }
-    pb.finish_and_clear();
-    reading
-        .join()
-        .map_err(|_| anyhow::anyhow!("the measurement reader thread panicked"))?;
+    progress.finish();
+    reading.join().map_err(|_| GeorefError::Thread {
+        what: "measurement reader",
+    })?;
     let crs = resolved.unwrap_or_else(|| crs.resolve(&Geodetic::default().to_ecef()));
     match sink {
         Some(Sink::Csv { file, mut out, .. }) => {
-            out.flush().with_context(|| output.display().to_string())?;
+            out.flush().map_err(io)?;
             drop(out);
             file.commit()?;
         }
