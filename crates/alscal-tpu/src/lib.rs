@@ -19,7 +19,9 @@
 //! - [`normals`]: PCA normals from the k nearest points (kiddo k-d tree);
 //! - [`montecarlo`]: sampled versus propagated covariance;
 //! - [`summary`]: per-strip statistics (streaming histograms) and the 95 % confidence factors;
-//! - [`report`]: a self-contained HTML report with an inline SVG map.
+//! - [`report`]: a self-contained HTML report with an inline SVG map;
+//! - [`run`]: a run over files (measurements or LAS/LAZ, trajectory, system and uncertainty files)
+//!   writing the per-point σ, the summary JSON ([`run::TpuSummary`]) and the report.
 //!
 //! ```
 //! use alscal_model::prelude::*;
@@ -55,6 +57,7 @@ pub mod montecarlo;
 pub mod normals;
 pub mod propagate;
 pub mod report;
+pub mod run;
 pub mod sources;
 pub mod summary;
 

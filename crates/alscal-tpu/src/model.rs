@@ -302,8 +302,9 @@ pub struct UncertaintyModel {
     /// The calibration's covariance (added).
     pub calibration: Option<CalibrationCovariance>,
     /// The SMRMSG file named by `sources.smrmsg` (resolved against the uncertainty file's folder).
-    /// This crate reads no trajectory files: the caller reads it (`alscal_formats::smrmsg`) and
-    /// sets [`UncertaintyModel::epochs`]; until then the constant sigmas apply.
+    /// [`UncertaintyModel::read`] only resolves it: the caller reads it (`alscal_formats::smrmsg`,
+    /// as [`crate::run`] does) and sets [`UncertaintyModel::epochs`]; until then the constant
+    /// sigmas apply.
     pub smrmsg: Option<PathBuf>,
 }
 

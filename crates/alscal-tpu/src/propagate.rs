@@ -130,6 +130,20 @@ impl PointTpu {
     pub fn vertical_95(&self) -> f64 {
         VERTICAL_95 * self.sigma_up()
     }
+    /// The values the per-point outputs give, in their column order: σ east, north, up,
+    /// horizontal and vertical, then the 95 % horizontal and vertical values, m.
+    #[inline]
+    pub fn reported(&self) -> [f64; 7] {
+        [
+            self.sigma_east(),
+            self.sigma_north(),
+            self.sigma_up(),
+            self.sigma_horizontal(),
+            self.sigma_vertical(),
+            self.horizontal_95(),
+            self.vertical_95(),
+        ]
+    }
 }
 
 /// Keeps the trajectory segment, its rate and the sigma-series position between sequential pulses.
