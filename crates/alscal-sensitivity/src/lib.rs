@@ -15,7 +15,9 @@
 //! - [`budget`]: the typical values (the seed's Table 4 by default) and their TOML file;
 //! - [`survey`]: the nominal strip that stands for a survey, for its default calibration design;
 //! - [`report`] and [`svg`]: JSON, CSV, Markdown and a self-contained HTML report with inline SVG
-//!   (with sweeps over flying height and scan angle of a nominal strip).
+//!   (with sweeps over flying height and scan angle of a nominal strip);
+//! - [`run`]: a run over files (a survey's trajectory and measurements, or a nominal strip) that
+//!   writes the outputs of `alscal sensitivity`.
 //!
 //! Nominal strips, calibration designs and the correlation analysis that recommends the
 //! parameters to estimate are in [`alscal_design`].
@@ -43,6 +45,7 @@ pub mod budget;
 pub mod error;
 pub mod kernel;
 pub mod report;
+pub mod run;
 pub mod seed;
 pub mod stats;
 pub mod survey;

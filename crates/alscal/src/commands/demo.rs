@@ -20,6 +20,7 @@
 //!    the same table in `DIR/demo.json`.
 
 use crate::commands::calibrate::{calibrate_and_write, read_measurements};
+use crate::progress::Bar;
 use alscal_calib::adjust::Settings;
 use alscal_calib::control::read_control;
 use alscal_calib::stats::discrepancies;
@@ -27,10 +28,11 @@ use alscal_calib::Survey;
 use alscal_formats::system::write_system;
 use alscal_formats::trajectory::read_trajectory;
 use alscal_model::prelude::*;
+use alscal_sensitivity::run::{run as run_sensitivity, Flight, SensitivityJob};
 use alscal_sim::output::simulate_to_dir;
 use alscal_sim::{Scenario, Simulation};
 use anyhow::{Context, Result};
-use clap::{Args, Parser};
+use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -50,12 +52,6 @@ pub struct DemoArgs {
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
-}
-
-#[derive(Parser)]
-struct SensitivityCli {
-    #[command(flatten)]
-    args: crate::commands::sensitivity::SensitivityArgs,
 }
 
 /// Runs the demo.
@@ -95,19 +91,19 @@ pub fn run(a: DemoArgs) -> Result<()> {
     // 2. Sensitivity over the simulated survey.
     let t = Instant::now();
     let sens_dir = a.output.join("sensitivity");
-    let mut argv: Vec<String> = vec!["sensitivity".into()];
-    for (k, v) in [
-        ("--trajectory", sim_dir.join("trajectory.sbet")),
-        ("--measurements", sim_dir.join("measurements.alsm")),
-        ("--system", nominal_path.clone()),
-        ("--output", sens_dir.clone()),
-    ] {
-        argv.push(k.into());
-        argv.push(v.display().to_string());
-    }
-    argv.push("--quiet".into());
-    let cli = SensitivityCli::try_parse_from(&argv).context("sensitivity arguments")?;
-    crate::commands::sensitivity::run(cli.args)?;
+    let job = SensitivityJob {
+        flight: Flight::Survey {
+            trajectory: sim_dir.join("trajectory.sbet"),
+            measurements: sim_dir.join("measurements.alsm"),
+        },
+        system: Some(nominal_path.clone()),
+        budget: None,
+        design: None,
+        output: sens_dir.clone(),
+        per_point: None,
+        markdown: None,
+    };
+    run_sensitivity(&job, &mut Bar::new("sensitivity", true))?;
     println!(
         "2. sensitivity of every error over the survey, {:.1} s  -> {}",
         t.elapsed().as_secs_f64(),

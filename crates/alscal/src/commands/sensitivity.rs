@@ -1,27 +1,13 @@
 //! `alscal sensitivity`: which errors matter over a survey (or a nominal strip), and which a
-//! calibration can estimate (issue 3; the seed's section 4 and Table 5; docs/sensitivity.md).
+//! calibration can estimate (the seed's section 4 and Table 5; docs/sensitivity.md;
+//! `alscal_sensitivity::run`).
 
-use alscal_design::{analyse_design, CalibrationDesign, CorrelationReport, NominalStrip};
-use alscal_formats::atomic::AtomicFile;
-use alscal_formats::measurements::{MeasurementReader, MeasurementRecord};
-use alscal_formats::system::read_system;
-use alscal_formats::trajectory::read_trajectory;
-use alscal_model::prelude::*;
-use alscal_sensitivity::analysis::SensitivityAnalysis;
-use alscal_sensitivity::budget::ErrorBudget;
-use alscal_sensitivity::kernel::PointDisplacements;
-use alscal_sensitivity::report::{self, DesignInfo};
-use alscal_sensitivity::survey::SurveyGeometry;
-use alscal_sensitivity::SensitivityError;
-use anyhow::{Context, Result};
+use crate::progress::Bar;
+use alscal_design::NominalStrip;
+use alscal_sensitivity::run::{run as run_sensitivity, Flight, SensitivityJob};
+use anyhow::Result;
 use clap::Args;
-use rayon::prelude::*;
-use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
-
-/// Measurements per chunk read and analysed at once.
-const CHUNK: usize = 1 << 17;
+use std::path::PathBuf;
 
 /// Sensitivity of the ground points to every systematic error, and the parameters a calibration
 /// can estimate.
@@ -107,256 +93,48 @@ pub struct SensitivityArgs {
     pub quiet: bool,
 }
 
-/// An output directory that is removed on drop if this run created it and left it empty.
-struct CreatedDir {
-    path: Option<PathBuf>,
-}
-
-impl CreatedDir {
-    fn create(path: &Path) -> Result<Self> {
-        let existed = path.is_dir();
-        std::fs::create_dir_all(path).with_context(|| format!("{}: cannot create the directory", path.display()))?;
-        Ok(Self {
-            path: (!existed).then(|| path.to_owned()),
-        })
-    }
-    fn keep(mut self) {
-        self.path = None;
-    }
-}
-
-impl Drop for CreatedDir {
-    fn drop(&mut self) {
-        if let Some(p) = &self.path {
-            // Fails, harmlessly, unless the directory is empty.
-            let _ = std::fs::remove_dir(p);
+impl SensitivityArgs {
+    /// The library's job for these arguments.
+    pub fn job(&self) -> SensitivityJob {
+        let flight = match (&self.trajectory, &self.measurements) {
+            (Some(trajectory), Some(measurements)) => Flight::Survey {
+                trajectory: trajectory.clone(),
+                measurements: measurements.clone(),
+            },
+            _ => Flight::Nominal {
+                strip: NominalStrip {
+                    flying_height: self.flying_height,
+                    speed: self.speed,
+                    fov: self.fov,
+                    pulse_rate: self.pulse_rate,
+                    scan_rate: self.scan_rate,
+                    length: self.length,
+                    heading: self.heading,
+                    cross_offset: 0.0,
+                    lat: self.lat,
+                    lon: self.lon,
+                    ground_height: self.ground_height,
+                },
+                sweep_heights: self.sweep_heights.clone(),
+            },
+        };
+        SensitivityJob {
+            flight,
+            system: self.system.clone(),
+            budget: self.budget.clone(),
+            design: self.design.clone(),
+            output: self.output.clone(),
+            per_point: self.per_point.clone(),
+            markdown: self.markdown.clone(),
         }
-    }
-}
-
-/// The per-point CSV, written as the chunks are analysed.
-struct PerPoint {
-    file: AtomicFile,
-    out: std::io::BufWriter<std::fs::File>,
-    path: PathBuf,
-    buffer: Vec<PointDisplacements>,
-    text: Vec<String>,
-}
-
-impl PerPoint {
-    fn create(path: &Path) -> Result<Self> {
-        let mut file = AtomicFile::create(path)?;
-        let f = file.file().try_clone().with_context(|| path.display().to_string())?;
-        let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
-        writeln!(out, "time,parameter,de,dn,du").with_context(|| path.display().to_string())?;
-        Ok(Self {
-            file,
-            out,
-            path: path.to_owned(),
-            buffer: Vec::new(),
-            text: Vec::new(),
-        })
-    }
-    fn write(&mut self, times: &[f64]) -> Result<()> {
-        // Format in parallel, write in order. `{}` prints the shortest exact representation.
-        times
-            .par_chunks(4096)
-            .zip(self.buffer.par_chunks(4096))
-            .map(|(ts, ds)| {
-                let mut s = String::with_capacity(ts.len() * 21 * 64);
-                for (t, d) in ts.iter().zip(ds) {
-                    for p in Param::ALL {
-                        let e = &d.exact[p.index()];
-                        let _ = writeln!(s, "{t},{},{},{},{}", p.name(), e[0], e[1], e[2]);
-                    }
-                }
-                s
-            })
-            .collect_into_vec(&mut self.text);
-        for s in &self.text {
-            self.out
-                .write_all(s.as_bytes())
-                .with_context(|| self.path.display().to_string())?;
-        }
-        Ok(())
-    }
-    fn finish(mut self) -> Result<()> {
-        self.out.flush().with_context(|| self.path.display().to_string())?;
-        drop(self.out);
-        self.file.commit()?;
-        Ok(())
-    }
-}
-
-fn measurement_error(input: &Path, first_record: u64, e: SensitivityError) -> anyhow::Error {
-    match e {
-        SensitivityError::Measurement { index, source, .. } => {
-            let detail = match source {
-                ModelError::NonFinite { field, value, .. } => format!("{field} is not finite ({value})"),
-                other => other.to_string(),
-            };
-            anyhow::anyhow!("{}: record {}: {detail}", input.display(), first_record + index + 1)
-        }
-        other => other.into(),
     }
 }
 
 /// Runs the command.
 pub fn run(a: SensitivityArgs) -> Result<()> {
-    let budget = match &a.budget {
-        Some(p) => ErrorBudget::from_path(p)?,
-        None => ErrorBudget::seed(),
-    };
-    let system = match &a.system {
-        Some(p) => read_system(p)?,
-        None => SystemModel::default(),
-    };
-    let calibration = match &a.design {
-        Some(p) => Some(CalibrationDesign::from_path(p)?),
-        None => None,
-    };
-    // A directory created here is removed again if the run fails before writing into it.
-    let created = CreatedDir::create(&a.output)?;
-    let mut per_point = match &a.per_point {
-        Some(p) => Some(PerPoint::create(p)?),
-        None => None,
-    };
-
-    let (report, design_info, standard_strip, title) = match &a.trajectory {
-        Some(traj_path) => {
-            let measurements = a.measurements.as_ref().expect("clap requires it");
-            let trajectory = read_trajectory(traj_path)?;
-            let mut reader = MeasurementReader::open(measurements)?;
-            let with_strips = reader.columns().strip;
-            let pb = crate::progress::bar(reader.total(), "sensitivity", a.quiet);
-            let mut analysis = SensitivityAnalysis::new(&system, &budget, &trajectory);
-            let mut records: Vec<MeasurementRecord> = Vec::with_capacity(CHUNK);
-            let mut ms: Vec<Measurement> = Vec::with_capacity(CHUNK);
-            let mut strips: Vec<u32> = Vec::with_capacity(CHUNK);
-            let mut times: Vec<f64> = Vec::with_capacity(CHUNK);
-            let mut geometry = SurveyGeometry::default();
-            loop {
-                records.clear();
-                if reader.next_chunk(&mut records, CHUNK)? == 0 {
-                    break;
-                }
-                ms.clear();
-                ms.extend(records.iter().map(|r| r.measurement()));
-                strips.clear();
-                strips.extend(records.iter().map(|r| r.strip as u32));
-                geometry.add(&ms);
-                let first = analysis.points();
-                let buffer = per_point.as_mut().map(|p| &mut p.buffer);
-                analysis
-                    .add_chunk(&ms, with_strips.then_some(&strips[..]), buffer)
-                    .map_err(|e| measurement_error(measurements, 0, e))?;
-                if let Some(p) = per_point.as_mut() {
-                    times.clear();
-                    times.extend(records.iter().map(|r| r.time));
-                    p.write(&times)?;
-                }
-                pb.set_position(first + ms.len() as u64);
-            }
-            pb.finish_and_clear();
-            let report = analysis.finish().map_err(|e| match e {
-                SensitivityError::Empty => anyhow::anyhow!("{}: no measurements", measurements.display()),
-                other => other.into(),
-            })?;
-            let strip = geometry.nominal(&trajectory, &report);
-            (
-                report,
-                None,
-                strip,
-                format!("alscal sensitivity: {}", measurements.display()),
-            )
-        }
-        None => {
-            let strip = NominalStrip {
-                flying_height: a.flying_height,
-                speed: a.speed,
-                fov: a.fov,
-                pulse_rate: a.pulse_rate,
-                scan_rate: a.scan_rate,
-                length: a.length,
-                heading: a.heading,
-                cross_offset: 0.0,
-                lat: a.lat,
-                lon: a.lon,
-                ground_height: a.ground_height,
-            };
-            strip.validate()?;
-            for &h in &a.sweep_heights {
-                NominalStrip {
-                    flying_height: h,
-                    ..strip
-                }
-                .validate()?;
-            }
-            let trajectory = strip.trajectory()?;
-            let measurements = strip.measurements(&system, &trajectory)?;
-            let mut analysis = SensitivityAnalysis::new(&system, &budget, &trajectory);
-            let pb = crate::progress::bar(Some(measurements.len() as u64), "sensitivity", a.quiet);
-            for ms in measurements.chunks(CHUNK) {
-                let buffer = per_point.as_mut().map(|p| &mut p.buffer);
-                analysis.add_chunk(ms, None, buffer)?;
-                if let Some(p) = per_point.as_mut() {
-                    let times: Vec<f64> = ms.iter().map(|m| m.time).collect();
-                    p.write(&times)?;
-                }
-                pb.set_position(analysis.points());
-            }
-            pb.finish_and_clear();
-            let report = analysis.finish()?;
-            let info: DesignInfo = report::design_info(&system, &budget, &strip, &a.sweep_heights)?;
-            let title = format!(
-                "alscal sensitivity: nominal strip, {} m, ±{}°, {} m/s",
-                strip.flying_height,
-                strip.fov / 2.0,
-                strip.speed
-            );
-            (report, Some(info), strip, title)
-        }
-    };
-    if let Some(p) = per_point {
-        p.finish()?;
-    }
-
-    let description = match &a.design {
-        Some(p) => format!("The calibration design of {}.", p.display()),
-        None => format!(
-            "The standard calibration design (docs/sensitivity.md) at {:.0} m and ±{:.1}°, {:.0} m/s: 4 strips \
-             (north and south over one line, north half a swath east, east across), 1 north at twice the height, \
-             flat tiles and 30° roof faces.",
-            standard_strip.flying_height,
-            standard_strip.fov / 2.0,
-            standard_strip.speed
-        ),
-    };
-    let calibration = calibration.unwrap_or_else(|| CalibrationDesign::standard(&standard_strip));
-    let normals = calibration.normal_matrix(&system)?;
-    let mut correlation: CorrelationReport =
-        analyse_design(&system, &budget.typical.0, &normals, calibration.max_sigma_ratio);
-    correlation.design = description;
-
-    let out = |name: &str| a.output.join(name);
-    report::write_atomic(
-        &out("sensitivity.json"),
-        report::sensitivity_json(&report, &budget, design_info.as_ref()).as_bytes(),
-    )?;
-    report::write_atomic(&out("sensitivity.csv"), report::sensitivity_csv(&report).as_bytes())?;
-    report::write_atomic(
-        &out("correlation.json"),
-        report::correlation_json(&correlation).as_bytes(),
-    )?;
-    report::write_atomic(
-        &out("report.html"),
-        report::html(&report, &budget, Some(&correlation), design_info.as_ref(), &title).as_bytes(),
-    )?;
-    created.keep();
-    if let Some(md) = &a.markdown {
-        report::write_atomic(md, report::markdown(&report, design_info.as_ref()).as_bytes())?;
-    }
+    let outcome = run_sensitivity(&a.job(), &mut Bar::new("sensitivity", a.quiet))?;
     if !a.quiet {
+        let report = &outcome.report;
         eprintln!("{} points; largest effects (3D RMS):", report.points);
         for name in report.ranking.iter().take(5) {
             let p = report.parameters.iter().find(|p| p.name == *name).expect("ranked");
@@ -370,7 +148,8 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         }
         eprintln!(
             "recommended for calibration: {}",
-            correlation
+            outcome
+                .correlation
                 .recommended
                 .iter()
                 .map(|r| r.name.as_str())
