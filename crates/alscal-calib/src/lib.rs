@@ -28,6 +28,7 @@ pub mod stats;
 pub mod survey;
 pub mod synthetic;
 pub mod timevarying;
+pub mod tolerance;
 pub mod unknowns;
 
 pub use adjust::{calibrate, Calibration, ControlTarget, Robust, Settings};

@@ -14,6 +14,7 @@ mod common;
 
 use alscal_calib::adjust::{calibrate, Calibration, Settings};
 use alscal_calib::stats::{discrepancies, Discrepancies};
+use alscal_calib::tolerance::acceptance_tolerance;
 use alscal_calib::{ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sim::{PulseRecord, PulseSink, Scenario, SimError, Simulation, Summary};
@@ -49,18 +50,10 @@ struct Outcome {
     ideal: Discrepancies,
 }
 
-/// Issue 6's tolerance of an estimated parameter (possibly combined): 0.002° for the rotations
-/// about the scan axis, the scanner's y axis and the vertical; 1 cm for the range bias and the
-/// horizontal lever arms.
+/// The acceptance tolerance of an estimated parameter (possibly combined):
+/// `alscal_calib::tolerance::acceptance_tolerance` of its members.
 fn tolerance(members: &[(String, f64)]) -> Option<f64> {
-    let has = |p: Param| members.iter().any(|(n, _)| n == p.name());
-    if has(Param::BoresightRoll) || has(Param::BoresightPitch) || has(Param::BoresightYaw) {
-        Some(0.002)
-    } else if has(Param::RangeBias) || has(Param::LeverArmScannerX) || has(Param::LeverArmScannerY) {
-        Some(0.01)
-    } else {
-        None
-    }
+    acceptance_tolerance(members.iter().filter_map(|(n, _)| Param::from_name(n)))
 }
 
 fn effective_truth(sim: &Simulation, summary: &Summary, name: &str) -> f64 {

@@ -6,6 +6,7 @@ use alscal_calib::adjust::{calibrate, Calibration, Estimate, Settings};
 use alscal_calib::error::CalibError;
 use alscal_calib::stats::discrepancies;
 use alscal_calib::synthetic::{building_grid, Building, Ground, Scene, SyntheticSurvey};
+use alscal_calib::tolerance::ACCEPTANCE;
 use alscal_calib::{ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sensitivity::design::NominalStrip;
@@ -69,17 +70,10 @@ fn check_within_3_sigma(cal: &Calibration, truth: &SystemModel) {
     }
 }
 
-/// The tolerances of issue 6 on the combined rotations, range bias and horizontal lever arms, and
-/// the strip-to-strip height RMS at the noise level.
-fn check_issue_tolerances(survey: &Survey, cal: &Calibration, truth: &SystemModel, start: &SystemModel) {
-    for (p, tol) in [
-        (Param::BoresightRoll, 0.002), // deg: rotation about the scan axis (with scan_angle_offset)
-        (Param::BoresightPitch, 0.002), // deg: about the scanner's y axis (with scan_plane_tilt)
-        (Param::BoresightYaw, 0.002),  // deg
-        (Param::RangeBias, 0.01),      // m
-        (Param::LeverArmScannerX, 0.01),
-        (Param::LeverArmScannerY, 0.01),
-    ] {
+/// The acceptance tolerances (`alscal_calib::tolerance`) on the combined rotations, range bias and
+/// horizontal lever arms, and the strip-to-strip height RMS at the noise level.
+fn check_acceptance_tolerances(survey: &Survey, cal: &Calibration, truth: &SystemModel, start: &SystemModel) {
+    for (p, tol) in ACCEPTANCE {
         let e = estimate_with(cal, p);
         let t = truth_of(e, truth);
         assert!(
@@ -154,7 +148,7 @@ fn auto_calibration_recovers_injected_errors_over_flat_ground_and_gable_roofs() 
     assert!(sel.excluded.iter().any(|e| e.name == "gnss_bias_ned.d"));
     assert!(sel.excluded.iter().all(|e| !e.reason.is_empty()));
     check_within_3_sigma(&cal, &truth);
-    check_issue_tolerances(&survey, &cal, &truth, &start);
+    check_acceptance_tolerances(&survey, &cal, &truth, &start);
 }
 
 #[test]
@@ -244,7 +238,7 @@ fn listed_parameters_are_recovered_over_faceted_terrain_with_another_flight_plan
         "roll/offset and pitch/tilt are one parameter each"
     );
     check_within_3_sigma(&cal, &truth);
-    check_issue_tolerances(&survey, &cal, &truth, &start);
+    check_acceptance_tolerances(&survey, &cal, &truth, &start);
     // The combined parameter's estimate went to the first member asked for; the other kept its
     // starting value (no invented split).
     assert_eq!(

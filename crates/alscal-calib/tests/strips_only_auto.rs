@@ -16,8 +16,8 @@ mod common;
 
 use alscal_calib::adjust::{calibrate, Settings};
 use alscal_calib::stats::discrepancies;
+use alscal_calib::tolerance::ACCEPTANCE;
 use alscal_calib::ParamChoice;
-use alscal_model::prelude::*;
 use alscal_sim::scenario::Scenario;
 
 #[test]
@@ -41,16 +41,10 @@ fn strips_only_auto_choice_keeps_the_calibration_targets() {
     );
     assert!(cal.converged, "not converged: {:#?}", cal.warnings);
     let truth = &sim.truth_system.errors;
-    // Issue 6's quantities, each estimated (within its unknown, merged or not) and within its
-    // tolerance: 0.002° for the rotations, 1 cm for the horizontal lever arms and the range bias.
-    for (p, tol) in [
-        (Param::BoresightRoll, 0.002),
-        (Param::BoresightPitch, 0.002),
-        (Param::BoresightYaw, 0.002),
-        (Param::LeverArmScannerX, 0.01),
-        (Param::LeverArmScannerY, 0.01),
-        (Param::RangeBias, 0.01),
-    ] {
+    // The quantities with an acceptance tolerance, each estimated (within its unknown, merged or
+    // not) and within its tolerance: 0.002° for the rotations, 1 cm for the horizontal lever arms
+    // and the range bias.
+    for (p, tol) in ACCEPTANCE {
         let e = cal
             .estimates
             .iter()

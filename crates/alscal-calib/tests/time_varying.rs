@@ -8,6 +8,7 @@ mod common;
 use alscal_calib::adjust::{calibrate_tv, Calibration, Settings};
 use alscal_calib::stats::{discrepancies, discrepancies_tv, Discrepancies};
 use alscal_calib::timevarying::{TvModel, TvRequest};
+use alscal_calib::tolerance::ACCEPTANCE;
 use alscal_calib::{CalibError, ParamChoice, Survey};
 use alscal_model::prelude::*;
 use alscal_sim::scenario::Scenario;
@@ -379,16 +380,11 @@ fn per_strip_drift_and_gnss_bias_are_recovered_and_bias_the_constant_only_soluti
             e.sigma
         );
     }
-    // The tolerances where the design determines the quantity that well (3σ within it), as
-    // in tests/default_scenario.rs: 0.002° for the rotations, 1 cm for range bias and lever arm.
+    // The acceptance tolerances where the design determines the quantity that well (3σ within
+    // it), as in tests/default_scenario.rs: 0.002° for the rotations, 1 cm for range bias and the
+    // cross-track lever arm.
     let mut checked = 0;
-    for (p, tol) in [
-        (Param::BoresightRoll, 0.002),
-        (Param::BoresightPitch, 0.002),
-        (Param::BoresightYaw, 0.002),
-        (Param::LeverArmScannerY, 0.01),
-        (Param::RangeBias, 0.01),
-    ] {
+    for &(p, tol) in ACCEPTANCE.iter().filter(|(p, _)| *p != Param::LeverArmScannerX) {
         let e = cal
             .estimates
             .iter()

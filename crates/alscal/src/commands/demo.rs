@@ -1,9 +1,9 @@
-//! `alscal demo`: the whole chain on the built-in default scenario (issue 6, item 7), or on another
-//! scenario and seed (`--scenario`, `--seed`).
+//! `alscal demo`: the whole chain on the built-in default scenario, or on another scenario and
+//! seed (`--scenario`, `--seed`).
 //!
 //! 1. **simulate** the simulator's default scenario (five strips, both ways, at 300 m and again at
-//!    1400 m, and two cross strips at 900 m over hills with 100 buildings, every error of MODEL.md section 4 at
-//!    issue 6's sizes, PPK-like navigation noise and scanner noise) into `DIR/simulation/`, with
+//!    1400 m, and two cross strips at 900 m over hills with 100 buildings, every error of MODEL.md section 4,
+//!    PPK-like navigation noise and scanner noise) into `DIR/simulation/`, with
 //!    the nominal system file beside the truth;
 //! 2. **sensitivity**: which errors matter over this survey and which the design determines
 //!    (`DIR/sensitivity/`);
@@ -14,7 +14,8 @@
 //!    system.calibrated.toml, report.html);
 //! 4. **report**: the estimates against the simulation's truth (combined parameters compared as
 //!    combinations, MODEL.md section 7; the navigation errors with the flight mean of their
-//!    time-varying part), each with issue 6's tolerance and whether it is met, and the
+//!    time-varying part), each with its acceptance tolerance (`alscal_calib::tolerance`) and
+//!    whether it is met, and the
 //!    strip-to-strip discrepancies before, after and with the true system (the floor the
 //!    navigation noise leaves); which tolerances the design does not determine (3σ above them);
 //!    the same table in `DIR/demo.json`.
@@ -24,6 +25,7 @@ use crate::progress::Bar;
 use alscal_calib::adjust::Settings;
 use alscal_calib::control::read_control;
 use alscal_calib::stats::discrepancies;
+use alscal_calib::tolerance::{acceptance_tolerance, ACCEPTANCE};
 use alscal_calib::Survey;
 use alscal_formats::system::write_system;
 use alscal_formats::trajectory::read_trajectory;
@@ -158,7 +160,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
     // 4. What was found, against the truth.
     println!(
         "4. estimates against the simulation's truth (truth.toml; for the navigation errors plus the flight mean of \
-         their time-varying part, summary.json navigation_error_mean), with issue 6's tolerances:"
+         their time-varying part, summary.json navigation_error_mean), with the acceptance tolerances:"
     );
     println!(
         "   {:50} {:>12} {:>12} {:>10} {:>7} {:>9}  {:5}  least-squares σ (its largest slow-navigation share)",
@@ -172,8 +174,8 @@ pub fn run(a: DemoArgs) -> Result<()> {
     let mut undetermined = Vec::new();
     let mut rows = Vec::new();
     // A scanner with an along-track angle (Palmer) has boresight roll and the scan-angle offset
-    // estimated apart (they are not identical there); issue 6's rotation about the scan axis is
-    // then their combination, with σ from the estimates' covariance.
+    // estimated apart (they are not identical there); the rotation about the scan axis that has a
+    // tolerance is then their combination, with σ from the estimates' covariance.
     let has = |e: &alscal_calib::adjust::Estimate, p: Param| e.members.iter().any(|(n, _)| n == p.name());
     let roll_row = cal
         .estimates
@@ -241,7 +243,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         let tol = if scan_axis.is_some_and(|(r, _)| r == i) {
             None // the combination below carries the tolerance
         } else {
-            issue6_tolerance(&e.members)
+            acceptance_tolerance(e.members.iter().filter_map(|(n, _)| Param::from_name(n)))
         };
         report(
             &e.name,
@@ -267,19 +269,12 @@ pub fn run(a: DemoArgs) -> Result<()> {
             estimate,
             truth,
             sigma,
-            Some(0.002),
+            acceptance_tolerance([Param::BoresightRoll, Param::ScanAngleOffset]),
             None,
             &Default::default(),
         );
     }
-    for p in [
-        Param::BoresightRoll,
-        Param::BoresightPitch,
-        Param::BoresightYaw,
-        Param::RangeBias,
-        Param::LeverArmScannerX,
-        Param::LeverArmScannerY,
-    ] {
+    for (p, _) in ACCEPTANCE {
         if !cal
             .estimates
             .iter()
@@ -352,9 +347,9 @@ pub fn run(a: DemoArgs) -> Result<()> {
         serde_json::to_string_pretty(&json)?.as_bytes(),
     )?;
     if failed.is_empty() {
-        println!("   issue 6: every quantity within 3σ of the truth and within its tolerance");
+        println!("   acceptance: every quantity within 3σ of the truth and within its tolerance");
     } else {
-        println!("   issue 6: not met for {}", failed.join(", "));
+        println!("   acceptance: not met for {}", failed.join(", "));
     }
     println!(
         "done in {:.1} s; calibrated system: {}",
@@ -362,19 +357,4 @@ pub fn run(a: DemoArgs) -> Result<()> {
         cal_dir.join("system.calibrated.toml").display()
     );
     Ok(())
-}
-
-/// Issue 6's tolerance for an estimated (possibly combined, MODEL.md section 7) parameter: 0.002°
-/// for the rotations about the scan axis (boresight roll with the scan-angle offset), the scanner's
-/// y axis (boresight pitch with the scan-plane tilt) and the vertical (boresight yaw, with the INS
-/// heading error in level flight); 1 cm for the range bias and the horizontal lever arms.
-pub fn issue6_tolerance(members: &[(String, f64)]) -> Option<f64> {
-    let has = |p: Param| members.iter().any(|(n, _)| n == p.name());
-    if has(Param::BoresightRoll) || has(Param::BoresightPitch) || has(Param::BoresightYaw) {
-        Some(0.002)
-    } else if has(Param::RangeBias) || has(Param::LeverArmScannerX) || has(Param::LeverArmScannerY) {
-        Some(0.01)
-    } else {
-        None
-    }
 }
