@@ -1,4 +1,4 @@
-//! The seed's analysis reproduced (issue 3, item 5): the displacement of every parameter at the
+//! The seed's analysis reproduced: the displacement of every parameter at the
 //! seed's typical values (its Table 4, MODEL.md section 4) for a 1000 m flying height and a ±30°
 //! field of view, and the ranking. `docs/seed-analysis.md` is this module's output; a test
 //! regenerates it and fails when the committed file differs.

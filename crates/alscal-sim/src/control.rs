@@ -1,5 +1,5 @@
-//! Surveyed control from the true scene: what a field crew measures on a calibration site
-//! (issue 6: "control points and control planes from a file").
+//! Surveyed control from the true scene: what a field crew measures on a calibration site, written
+//! as the control points and control planes a calibration reads from a file.
 //!
 //! - **Ground control points** on open ground: random positions inside the overlap of at least
 //!   two parallel strips' swaths, at least `control.clearance` from any building, at the true

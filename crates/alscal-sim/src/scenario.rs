@@ -494,8 +494,8 @@ impl Default for SystemConfig {
 pub struct ErrorsConfig(pub ErrorParams);
 
 impl ErrorsConfig {
-    /// The default scenario's errors: every parameter non-zero; the calibration targets of issue 6
-    /// at its sizes, the rest small.
+    /// The default scenario's errors: every parameter non-zero; the parameters a calibration must
+    /// recover at the sizes of an uncalibrated installation, the rest small.
     pub fn default_scenario() -> Self {
         let mut e = ErrorParams::zero();
         let set = |e: &mut ErrorParams, first: Param, v: &[f64]| {
@@ -503,8 +503,8 @@ impl ErrorsConfig {
                 e.0[first.index() + k] = *x;
             }
         };
-        // Issue 6's sizes for the calibration targets: range bias 5 cm, scan-angle offset 0.03°,
-        // boresight 0.1–0.3° (a different value on each axis), scanner lever-arm errors 3–10 cm.
+        // The calibration targets: range bias 5 cm, scan-angle offset 0.03°, boresight 0.1–0.3° (a
+        // different value on each axis), scanner lever-arm errors 3–10 cm.
         set(&mut e, Param::RangeBias, &[0.05]);
         set(&mut e, Param::ScanAngleOffset, &[0.03]);
         set(&mut e, Param::BoresightRoll, &[0.2, -0.15, 0.25]);

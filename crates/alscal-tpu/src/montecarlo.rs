@@ -249,7 +249,7 @@ mod tests {
         CalibrationCovariance::new(params, &a * a.transpose(), Path::new("test")).unwrap()
     }
 
-    /// Issue 7: on random configurations (system, flight, pulse, surface normal up to 60° of
+    /// On random configurations (system, flight, pulse, surface normal up to 60° of
     /// incidence, every random input non-zero at realistic sizes, half of them with a correlated
     /// calibration covariance), the empirical standard deviations from 4000 samples of the full
     /// non-linear equation agree with the propagated ones within 5 %.

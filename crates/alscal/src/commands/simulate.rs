@@ -1,5 +1,5 @@
 //! `alscal simulate`: a survey over terrain and buildings with every error of the model
-//! (issue 4; docs/simulator.md).
+//! (docs/simulator.md).
 
 use alscal_sim::output::simulate_to_dir;
 use alscal_sim::{Scenario, Simulation};
