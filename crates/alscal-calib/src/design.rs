@@ -19,7 +19,7 @@ use nalgebra::DMatrix;
 /// times as uncertain as their combination, a variance inflation of 1/(1 − r²) > 10).
 pub const LEVEL_FLIGHT_CORRELATION: f64 = 0.95;
 
-/// MODEL.md section 7's level-flight identities (boresight yaw and the INS heading error; the
+/// docs/model.md section 7's level-flight identities (boresight yaw and the INS heading error; the
 /// vertical lever arm and the vertical GNSS bias) are exact only for a level body. With the
 /// survey's mean pitch `p̄` and roll `r̄`, the local vertical seen from the body is
 /// `v = (−sin p̄, cos p̄ sin r̄, cos p̄ cos r̄)`, so a local-level term `δ` (rotation about, or offset
@@ -71,7 +71,7 @@ pub(crate) fn attach_level_flight_tilt(unknowns: &mut [Unknown], survey: &Survey
     let why = format!(
         "a level-flight pair acts about (along) the vertical, which the body sees tilted by the mean \
          pitch {:.2}° and roll {:.2}°: its part about (along) the body x and y axes is carried by \
-         the x and y parameters (MODEL.md section 7 holds for a level body)",
+         the x and y parameters (docs/model.md section 7 holds for a level body)",
         p.to_degrees(),
         r.to_degrees()
     );

@@ -44,6 +44,7 @@ pub mod stats;
 pub mod survey;
 pub mod synthetic;
 pub mod timevarying;
+pub mod tolerance;
 pub mod unknowns;
 
 #[cfg(test)]

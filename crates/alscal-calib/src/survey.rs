@@ -1,7 +1,7 @@
 //! The survey being calibrated: trajectory, measurements with their strips, and a local
 //! east/north/up frame in which point clouds, planes and discrepancies are expressed.
 //!
-//! Points are georeferenced with the full multi-sensor equation (MODEL.md section 4,
+//! Points are georeferenced with the full multi-sensor equation (docs/model.md section 4,
 //! [`Georeferencer`]) at the current parameter estimates, then carried into the local frame by
 //! the rigid map `x = R_ENU (P_W − O)` (metres, exact: no projection distortion).
 
@@ -80,7 +80,7 @@ impl Survey {
     /// True if the pulses' along-track angles β spread by more than 1° (standard deviation): a
     /// conical (Palmer) scanner, whose β spans ± half its along-track field of view. Boresight roll
     /// and the scan-angle offset are then not identical: they differ by `Δα·β` about the scanner's z
-    /// axis (MODEL.md section 7 needs β = 0). A planar scanner's β is zero, or, for measurements
+    /// axis (docs/model.md section 7 needs β = 0). A planar scanner's β is zero, or, for measurements
     /// recovered from LAS points with a nominal system that differs from the one that made them,
     /// nearly constant: the difference is then `Δα·β̄`, a constant yaw of a few 1e-6 rad for
     /// β̄ ≈ 0.2°, and the two stay one parameter.

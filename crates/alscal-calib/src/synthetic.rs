@@ -4,7 +4,7 @@
 //! range and scan-angle noise added to the recorded measurements.
 //!
 //! The multi-sensor equation is affine in the recorded range (`P(ρ) = P(0) + ρ (P(1) − P(0))`,
-//! MODEL.md section 4), so a pulse's range to a plane `n·x = d` is `(d − n·P(0)) / n·(P(1) − P(0))`
+//! docs/model.md section 4), so a pulse's range to a plane `n·x = d` is `(d − n·P(0)) / n·(P(1) − P(0))`
 //! exactly, systematic errors included. This is independent of the calibration code (it uses
 //! only [`Georeferencer`]), so recovering the injected errors is a real check.
 

@@ -1,11 +1,11 @@
 //! Per-strip, time-varying trajectory corrections estimated beside the system parameters: the
-//! seed's future work (MODEL.md section 6: "the project models errors that vary in time along
+//! seed's future work (docs/model.md section 6: "the project models errors that vary in time along
 //! each strip"), as in the time-dependent strip adjustment of Glira, Pfeifer and Mandlburger
 //! (2016).
 //!
 //! # The corrections
 //!
-//! For a pulse of strip `k` at time `t` the INS attitude error and the GNSS bias of MODEL.md
+//! For a pulse of strip `k` at time `t` the INS attitude error and the GNSS bias of docs/model.md
 //! section 4 become
 //!
 //! ```text
@@ -24,14 +24,14 @@
 //! | `spline` | uniform cubic B-splines over the strip, knot interval ≤ `--knot-interval` | one per B-spline (deg or m) |
 //!
 //! Typical sizes (for the observability check and the stopping rules): 0.01° for an INS offset
-//! or spline coefficient, 0.1 m for a GNSS one (the system parameters' typical sizes, MODEL.md
+//! or spline coefficient, 0.1 m for a GNSS one (the system parameters' typical sizes, docs/model.md
 //! section 4); for a rate, the rate that changes the correction by that much between the strip's
 //! middle and its ends.
 //!
 //! `t_k` is the middle of strip `k` (the mean of its first and last pulse times); outside the
 //! strip's pulse times the correction is held at its value at the nearer end.
 //!
-//! # Identifiability (MODEL.md section 7)
+//! # Identifiability (docs/model.md section 7)
 //!
 //! A constant INS rotation of one strip, expressed in the local level, is `R_NG,k ΔR R_NG,kᵀ` of a
 //! body-frame rotation `ΔR`: constant offsets free in every strip span the boresight (a body-frame
@@ -63,9 +63,9 @@ use serde::Serialize;
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TvKind {
-    /// INS attitude error about north, east, down (degrees), MODEL.md section 4 `ins_attitude`.
+    /// INS attitude error about north, east, down (degrees), docs/model.md section 4 `ins_attitude`.
     InsAttitude,
-    /// GNSS position bias north, east, down (metres), MODEL.md section 4 `gnss_bias_ned`.
+    /// GNSS position bias north, east, down (metres), docs/model.md section 4 `gnss_bias_ned`.
     GnssBias,
 }
 

@@ -1,4 +1,4 @@
-//! The unknowns of the adjustment: system parameters, with the identities of MODEL.md section 7
+//! The unknowns of the adjustment: system parameters, with the identities of docs/model.md section 7
 //! merged into combined parameters that are estimated once.
 //!
 //! A combined parameter `C = Σ c_m · p_m` has members `p_m` (components of [`Param`]) with

@@ -6,6 +6,7 @@
 use alscal_calib::error::CalibError;
 use alscal_calib::stats::discrepancies;
 use alscal_calib::synthetic::{building_grid, Building, Ground, Scene, SyntheticSurvey};
+use alscal_calib::tolerance::ACCEPTANCE;
 use alscal_calib::{calibrate, Calibration, Estimate, Settings};
 use alscal_calib::{ParamChoice, Survey};
 use alscal_design::NominalStrip;
@@ -68,17 +69,10 @@ fn check_within_3_sigma(cal: &Calibration, truth: &SystemModel) {
     }
 }
 
-/// The calibration's acceptance tolerances on the combined rotations, range bias and horizontal
-/// lever arms, and the strip-to-strip height RMS at the noise level.
+/// The acceptance tolerances (`alscal_calib::tolerance`) on the combined rotations, range bias and
+/// horizontal lever arms, and the strip-to-strip height RMS at the noise level.
 fn check_acceptance_tolerances(survey: &Survey, cal: &Calibration, truth: &SystemModel, start: &SystemModel) {
-    for (p, tol) in [
-        (Param::BoresightRoll, 0.002), // deg: rotation about the scan axis (with scan_angle_offset)
-        (Param::BoresightPitch, 0.002), // deg: about the scanner's y axis (with scan_plane_tilt)
-        (Param::BoresightYaw, 0.002),  // deg
-        (Param::RangeBias, 0.01),      // m
-        (Param::LeverArmScannerX, 0.01),
-        (Param::LeverArmScannerY, 0.01),
-    ] {
+    for (p, tol) in ACCEPTANCE {
         let e = estimate_with(cal, p);
         let t = truth_of(e, truth);
         assert!(

@@ -4,7 +4,7 @@
 //! on the Earth ([`Georeference`]): geographic (longitude/latitude in degrees) or projected
 //! (easting/northing in metres, with its EPSG code). Heights between nodes are the **bilinear
 //! interpolation** of the four surrounding nodes; this surface is *the* terrain everywhere in
-//! alscal (the simulator's ray caster hits exactly it, MODEL.md section 6: "a realistic flight path
+//! alscal (the simulator's ray caster hits exactly it, docs/model.md section 6: "a realistic flight path
 //! and DEM", the seed's future work).
 //!
 //! - [`geotiff::read_geotiff`] reads single-band GeoTIFF files (float32/float64/integer samples,

@@ -1,11 +1,11 @@
 //! Correlation analysis of a calibration design, and the choice of the parameters to estimate
-//! (the seed's conclusion: "large sensitivity and low correlation"; MODEL.md sections 6 and 7).
+//! (the seed's conclusion: "large sensitivity and low correlation"; docs/model.md sections 6 and 7).
 //!
 //! The input is a design's normal matrix ([`DesignNormals`], from
 //! [`CalibrationDesign::normal_matrix`](crate::site::CalibrationDesign::normal_matrix), or from a
 //! calibration's own observations), the output a [`CorrelationReport`].
 //!
-//! # Parameters the equations make identical (MODEL.md section 7)
+//! # Parameters the equations make identical (docs/model.md section 7)
 //!
 //! These are merged into one combined parameter before anything else, never offered twice: the
 //! candidates are the groups of [`alscal_model::identities::exact_groups`] (boresight roll with the
@@ -39,7 +39,7 @@
 //!    crossing strips when both are shifts or rotations about the same axis).
 //!
 //! Correlation alone never excludes a parameter: a correlated parameter whose standard deviation is
-//! small is kept (leaving it out would bias the others, MODEL.md section 7), and such pairs are
+//! small is kept (leaving it out would bias the others, docs/model.md section 7), and such pairs are
 //! listed as `correlated_but_kept`.
 
 use crate::site::DesignNormals;
@@ -90,7 +90,7 @@ fn effect(p: Param) -> Effect {
     }
 }
 
-/// One candidate parameter: a component or an exact combination of components (MODEL.md section 7).
+/// One candidate parameter: a component or an exact combination of components (docs/model.md section 7).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Candidate {
     /// Its name: the component's, or the members' joined by `+`/`-` (`boresight.roll-scan_angle_offset`).
@@ -180,7 +180,7 @@ pub struct CorrelationReport {
 const NUMERICAL_CONDITION_LIMIT: f64 = 1e10;
 const DEPENDENCY_EIGENVALUE: f64 = 1e-8;
 
-/// The candidates for a system: every component, with the exact identities of MODEL.md section 7
+/// The candidates for a system: every component, with the exact identities of docs/model.md section 7
 /// merged. `along_track`: some pulse has an along-track angle β ≠ 0, so the scan-angle offset is
 /// not a boresight roll (module documentation).
 pub fn candidates(system: &SystemModel, typical: &[f64; N_PARAMS], along_track: bool) -> Vec<Candidate> {

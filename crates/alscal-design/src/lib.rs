@@ -1,7 +1,7 @@
 //! # alscal-design: which parameters a calibration design can estimate
 //!
 //! The seed concludes that a calibration should estimate the parameters with **large sensitivity
-//! and low correlation**, and gives no procedure for the choice (MODEL.md section 6). This crate
+//! and low correlation**, and gives no procedure for the choice (docs/model.md section 6). This crate
 //! is that procedure, for a design on paper or for the observations of a real calibration:
 //!
 //! - [`strip`]: nominal strips ([`NominalStrip`]): straight, level flights over flat ground,
@@ -11,7 +11,7 @@
 //!   field of view, and the normal matrix of its observations ([`DesignNormals`]);
 //! - [`correlation`]: the correlation analysis of a normal matrix and the recommendation of the
 //!   parameters to estimate ([`analyse_design`] → [`CorrelationReport`]), with the exact
-//!   identities of MODEL.md section 7 merged first ([`alscal_model::identities`]).
+//!   identities of docs/model.md section 7 merged first ([`alscal_model::identities`]).
 //!
 //! Calibration uses the analysis on its own normal matrix to choose what to estimate; the
 //! sensitivity reports use it on a design.

@@ -170,7 +170,7 @@ impl CalibrationDesign {
     /// the east, east across them), one strip north at twice the height, and as patches flat
     /// ground tiles and gable-roof faces sloping 30° towards the four compass points, spread across
     /// the swath (after the usual practice: several strips in both directions, two altitudes,
-    /// sloped roofs; MODEL.md section 7). The strips are sampled at 1 kHz and 10 scan lines/s
+    /// sloped roofs; docs/model.md section 7). The strips are sampled at 1 kHz and 10 scan lines/s
     /// whatever `strip`'s rates.
     pub fn standard(strip: &NominalStrip) -> Self {
         let swath = 2.0 * strip.flying_height * (0.5 * strip.fov.to_radians()).tan();

@@ -22,7 +22,7 @@
 //!   states none, the horizontal linear unit is used (metres for geographic and geocentric CRSs),
 //!   and [`PointCrs::vertical_unit_stated`] is false so that `alscal info` can say so.
 //! - **Heights are treated as ellipsoidal** (the model's `h` is height above the ellipsoid,
-//!   MODEL.md section 2) unless known otherwise: alscal applies no geoid model. A file whose vertical
+//!   docs/model.md section 2) unless known otherwise: alscal applies no geoid model. A file whose vertical
 //!   CRS is gravity-related (e.g. NAVD88) is read with its heights taken as ellipsoidal, and
 //!   [`PointCrs::vertical_datum`] names the vertical CRS so that the user is told; the error is the
 //!   geoid undulation there (about −30 m in the conterminous US).

@@ -17,7 +17,7 @@
 //! correlation_time = 1200.0    # seconds
 //!
 //! [ins]                # attitude error: a tilt of the local level about north, east, down,
-//! sigma = [0.0025, 0.0025, 0.005]  # as [errors] ins_attitude (MODEL.md section 4), degrees
+//! sigma = [0.0025, 0.0025, 0.005]  # as [errors] ins_attitude (docs/model.md section 4), degrees
 //! correlation_time = 1200.0
 //! ```
 //!

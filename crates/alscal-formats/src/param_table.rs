@@ -5,7 +5,7 @@
 //! a key in every file.
 //!
 //! ```toml
-//! [errors]                              # MODEL.md section 4, units as in the registry
+//! [errors]                              # docs/model.md section 4, units as in the registry
 //! range_bias = 0.02                     # m
 //! boresight = [0.3, -0.2, 0.1]          # deg: roll, pitch, yaw
 //! time_offset = 1.7e-4                  # s

@@ -1,5 +1,5 @@
 //! The system file (TOML): trajectory reference point, lever arms, nominal mounting and the
-//! systematic errors of MODEL.md section 4. Every section and key is optional (default 0,
+//! systematic errors of docs/model.md section 4. Every section and key is optional (default 0,
 //! reference `imu`); an unknown key anywhere is an error that names it.
 //!
 //! ```toml
@@ -12,7 +12,7 @@
 //! roll = 0.0
 //! pitch = 0.0
 //! yaw = 0.0
-//! [errors]                              # MODEL.md section 4
+//! [errors]                              # docs/model.md section 4
 //! range_bias = 0.0                      # m
 //! boresight = [0.0, 0.0, 0.0]           # deg: roll, pitch, yaw
 //! ```
@@ -142,7 +142,7 @@ pub fn system_to_toml(s: &SystemModel) -> String {
         m.pitch.to_degrees(),
         m.yaw.to_degrees()
     );
-    let _ = writeln!(t, "\n[errors]  # MODEL.md section 4");
+    let _ = writeln!(t, "\n[errors]  # docs/model.md section 4");
     for (key, comps) in ERROR_KEYS.iter() {
         let unit = comps[0].unit().symbol();
         if comps.len() == 1 {

@@ -1,4 +1,4 @@
-//! Frames as types (MODEL.md section 2, seed Table 1).
+//! Frames as types (docs/model.md section 2, seed Table 1).
 //!
 //! A [`Vector<F>`] is a 3-vector whose components are expressed in frame `F`; a
 //! [`Rotation<A, B>`] maps components in frame `A` to frame `B` (`v_B = R_AB v_A`, the
@@ -64,7 +64,7 @@ frame!(
     "W"
 );
 frame!(
-    /// Local east/north/up at a point: the frame in which displacements are reported (MODEL.md section 5).
+    /// Local east/north/up at a point: the frame in which displacements are reported (docs/model.md section 5).
     Enu,
     "ENU"
 );

@@ -1,5 +1,5 @@
 //! WGS84 geodesy: geodetic ↔ ECEF, the local-level rotations `R_GW` (NED → ECEF) and
-//! ECEF → ENU (MODEL.md sections 2, 3 and 5).
+//! ECEF → ENU (docs/model.md sections 2, 3 and 5).
 //!
 //! Latitudes and longitudes are radians in the API; heights are ellipsoidal metres.
 //!
@@ -168,7 +168,7 @@ pub fn ecef_to_geodetic_sincos(p: &Vector<Ecef>) -> GeodeticSinCos {
 
 /// `R_GW`: NED at (φ, λ) → ECEF. Its columns are the north, east and down unit vectors
 /// `N = (−sinφ cosλ, −sinφ sinλ, cosφ)`, `E = (−sinλ, cosλ, 0)`, `D = (−cosφ cosλ, −cosφ sinλ, −sinφ)`
-/// (MODEL.md section 3).
+/// (docs/model.md section 3).
 #[inline]
 pub fn r_gw(lat: f64, lon: f64) -> Rotation<Ned, Ecef> {
     let (sl, cl) = lat.sin_cos();

@@ -1,4 +1,4 @@
-//! The multi-sensor equation with every systematic error (seed eq. 2, MODEL.md section 4):
+//! The multi-sensor equation with every systematic error (seed eq. 2, docs/model.md section 4):
 //!
 //! ```text
 //! P*_W = t_W(t+δt) + R_GW Δ_NED + R_GW · ΔR_NG · R_NG(t+δt) · ( ΔR_LN R_LN · d(α*, ε) · ρ* + a_L* − a_G* )
@@ -8,14 +8,14 @@
 //! ```
 //!
 //! With every error zero this is the seed's eq. (1), with the lever-arm sign corrected
-//! (`− a_G`: MODEL.md section 3, "The seed's sign").
+//! (`− a_G`: docs/model.md section 3, "The seed's sign").
 //!
 //! `β` is the pulse's **along-track angle**, a measured rotation of the beam about the scanner's
 //! y axis (positive tilts the beam forward, towards +x). It is zero for the seed's scanners, whose
 //! beam stays in the scan plane (oscillating mirror, rotating polygon); a conical (Palmer) scanner
 //! sweeps the beam out of that plane and records both angles of each pulse: any beam direction
 //! `(u_x, u_y, u_z)` with `u_z > 0` is `Ry(β)·(0, sin α, cos α)` with `α = asin u_y` and
-//! `β = atan2(u_x, u_z)`. It enters where MODEL.md's scan-plane tilt `ε` does, so the tilt is a
+//! `β = atan2(u_x, u_z)`. It enters where docs/model.md's scan-plane tilt `ε` does, so the tilt is a
 //! constant error of the along-track angle exactly as `Δα` is of the scan angle.
 //!
 //! [`Georeferencer::new`] folds the constant factors (`ΔR_LN R_LN`, `ΔR_NG`, `a_L* − a_G*`)
@@ -204,21 +204,15 @@ mod tests {
     use super::*;
     use crate::trajectory::TrajectorySample;
 
+    /// Level flight due north at 1000 m over the equator.
     fn level_flight() -> Trajectory {
-        Trajectory::new(vec![
-            TrajectorySample {
-                time: 0.0,
-                height: 1000.0,
-                ..Default::default()
-            },
-            TrajectorySample {
-                time: 1.0,
-                lat: 1e-5,
-                height: 1000.0,
-                ..Default::default()
-            },
-        ])
-        .unwrap()
+        let at = |time: f64, lat: f64| TrajectorySample {
+            time,
+            lat,
+            height: 1000.0,
+            ..Default::default()
+        };
+        Trajectory::new(vec![at(0.0, 0.0), at(1.0, 1e-5)]).unwrap()
     }
 
     #[test]

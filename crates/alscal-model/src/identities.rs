@@ -1,4 +1,4 @@
-//! Parameters that cannot be told apart (MODEL.md section 7).
+//! Parameters that cannot be told apart (docs/model.md section 7).
 //!
 //! Some of the systematic errors of [`crate::params`] are not merely correlated but identical in
 //! their effect on every point. Any sensitivity, correlation or calibration result must estimate
@@ -16,7 +16,7 @@
 //! - **Boresight pitch and the scan-plane tilt**, when `R_LN e_y = ±e_y`: both rotate the beam
 //!   about the scanner's y axis; the combination is `boresight.pitch ± scan_plane_tilt`.
 //! - **The two lever arms**: they enter the equation only as the body-frame offset `Δa_L − Δa_G`
-//!   (MODEL.md section 7 for a trajectory at the IMU; the model's equation treats a trajectory at
+//!   (docs/model.md section 7 for a trajectory at the IMU; the model's equation treats a trajectory at
 //!   the antenna the same way), three combinations `lever_arm_scanner.x-lever_arm_antenna.x`, ….
 //!
 //! # Level flight ([`LEVEL_FLIGHT_PAIRS`])
@@ -46,13 +46,13 @@ use crate::system::SystemModel;
 
 /// Why the scan-angle offset is merged with boresight roll.
 pub const SCAN_ANGLE_IS_ROLL: &str =
-    "the scanner's x axis is along the body's: a scan-angle offset is a boresight roll (MODEL.md section 7)";
+    "the scanner's x axis is along the body's: a scan-angle offset is a boresight roll (docs/model.md section 7)";
 /// Why the scan-plane tilt is merged with boresight pitch.
 pub const SCAN_PLANE_TILT_IS_PITCH: &str =
-    "the scanner's y axis is along the body's: a scan-plane tilt is a boresight pitch (MODEL.md section 7)";
+    "the scanner's y axis is along the body's: a scan-plane tilt is a boresight pitch (docs/model.md section 7)";
 /// Why the antenna lever arm is merged with the scanner lever arm.
 pub const LEVER_ARMS_AS_DIFFERENCE: &str =
-    "the lever arms enter only as their difference Δa_L − Δa_G (MODEL.md section 7)";
+    "the lever arms enter only as their difference Δa_L − Δa_G (docs/model.md section 7)";
 
 /// A parameter as the equations see it: one component, or an exact combination `Σ c_m · p_m` of
 /// components that only together have an effect.
@@ -107,7 +107,7 @@ pub fn combined_name(members: &[(Param, f64)]) -> String {
         .collect()
 }
 
-/// The exact identities of MODEL.md section 7 for `system`, as groups over every component: each
+/// The exact identities of docs/model.md section 7 for `system`, as groups over every component: each
 /// component belongs to exactly one group, and the groups are in registry order of their
 /// representatives (members in registry order after it). `along_track`: some pulse has an
 /// along-track angle β ≠ 0 (a Palmer scanner), so boresight roll and the scan-angle offset are
@@ -156,7 +156,7 @@ pub fn exact_groups(system: &SystemModel, along_track: bool) -> Vec<ExactGroup> 
         .collect()
 }
 
-/// A pair of parameters that are one parameter in level flight (MODEL.md section 7).
+/// A pair of parameters that are one parameter in level flight (docs/model.md section 7).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct LevelFlightPair {
     /// The body-frame member: a rotation about, or an offset along, the body z axis.
@@ -178,14 +178,14 @@ pub const LEVEL_FLIGHT_PAIRS: [LevelFlightPair; 2] = [
         level: Param::InsAttitudeD,
         body_partners: [Param::BoresightRoll, Param::BoresightPitch],
         reason: "in level flight the body z axis is the local vertical: boresight yaw and the INS heading error \
-                 are one rotation (MODEL.md section 7)",
+                 are one rotation (docs/model.md section 7)",
     },
     LevelFlightPair {
         body: Param::LeverArmScannerZ,
         level: Param::GnssBiasD,
         body_partners: [Param::LeverArmScannerX, Param::LeverArmScannerY],
         reason: "in level flight a vertical lever-arm error and the vertical GNSS bias are one vertical offset \
-                 (MODEL.md section 7)",
+                 (docs/model.md section 7)",
     },
 ];
 
@@ -261,7 +261,7 @@ mod tests {
                 assert_eq!(q.unit(), pair.body.unit());
                 assert_eq!(q.spec().key, pair.body.spec().key);
             }
-            assert!(pair.reason.contains("MODEL.md section 7"));
+            assert!(pair.reason.contains("docs/model.md section 7"));
         }
     }
 }

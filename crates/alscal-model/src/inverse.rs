@@ -1,10 +1,10 @@
 //! Reverse georeferencing: from a ground point, its pulse time, the trajectory and the system,
 //! recover the range, scan angle and along-track angle that produced it (the exact inverse of seed
-//! eq. 2 as fixed by MODEL.md section 4), and the part of the point that lies off the scan plane.
+//! eq. 2 as fixed by docs/model.md section 4), and the part of the point that lies off the scan plane.
 //!
 //! # The inversion
 //!
-//! MODEL.md section 4 writes
+//! docs/model.md section 4 writes
 //!
 //! ```text
 //! P*_W = t_W(t+δt) + R_GW Δ_NED + R_GW · ΔR_NG · R_NG(t+δt) · ( ΔR_LN R_LN · d(α*, ε) · ρ* + a_L* − a_G* )

@@ -1,5 +1,5 @@
 //! Analytic partial derivatives of the ground point `P*_W` with respect to every error
-//! parameter component (MODEL.md sections 4 and 5, the seed's section 4 and Table 5).
+//! parameter component (docs/model.md sections 4 and 5, the seed's section 4 and Table 5).
 //!
 //! # The equation and its factors
 //!
@@ -35,7 +35,7 @@
 //! rate (`dR_NG/dτ = R_NG [ω]×`), all from [`Trajectory::rate`], the exact derivative of the
 //! interpolation within the segment.
 //!
-//! At zero errors these reduce to the first-order forms of MODEL.md section 5 (the seed's
+//! At zero errors these reduce to the first-order forms of docs/model.md section 5 (the seed's
 //! Table 5 with its `δR_NG`/`δR_LN` typo corrected); the tests check both those forms and
 //! central finite differences of the full equation ([`Georeferencer`]).
 //!
@@ -450,7 +450,7 @@ mod tests {
         }
     }
 
-    /// MODEL.md section 5, written out independently at zero errors (`δR ≈ [θ]×`).
+    /// docs/model.md section 5, written out independently at zero errors (`δR ≈ [θ]×`).
     #[test]
     fn zero_error_derivatives_are_the_first_order_forms_of_model_md_section_5() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);

@@ -2,9 +2,9 @@
 //!
 //! This crate is the mathematical core of alscal, with no I/O. It implements the sensor model
 //! of Yoo, Lee, Kim and Kang, *Error Analysis and Modeling of Airborne LIDAR System* (the
-//! "seed"), as fixed by the project's contract `shared/docs/MODEL.md`.
+//! "seed"), as fixed by the project's contract, docs/model.md.
 //!
-//! ## Frames (MODEL.md section 2, seed Table 1)
+//! ## Frames (docs/model.md section 2, seed Table 1)
 //!
 //! | code | frame | convention | type |
 //! |---|---|---|---|
@@ -17,7 +17,7 @@
 //! `R_AB` maps components in frame A to frame B: [`frames::Rotation<A, B>`]. Every
 //! roll–pitch–yaw triple means `Rz(yaw) · Ry(pitch) · Rx(roll)` ([`rotation::RollPitchYaw`]).
 //!
-//! ## The equation (seed eq. 1 and 2, MODEL.md sections 3 and 4)
+//! ## The equation (seed eq. 1 and 2, docs/model.md sections 3 and 4)
 //!
 //! ```text
 //! P*_W = t_W(t+δt) + R_GW Δ_NED + R_GW · ΔR_NG · R_NG(t+δt) · ( ΔR_LN R_LN · d(α*, ε) · ρ* + a_L* − a_G* )
@@ -27,7 +27,7 @@
 //!   ([`trajectory`]); `R_GW` the NED → ECEF rotation there ([`geodesy::r_gw`]);
 //! - `d(α*, ε) = Ry(ε) · (0, sin α*, cos α*)`: positive scan angles point to starboard;
 //! - `a_L`, `a_G`: lever arms from the IMU origin to the scanner and to the antenna, body frame.
-//!   The seed writes `+ t_NG`; geometry needs `− a_G` (MODEL.md section 3), and `a_G` is applied
+//!   The seed writes `+ t_NG`; geometry needs `− a_G` (docs/model.md section 3), and `a_G` is applied
 //!   only when the trajectory is given at the antenna;
 //! - the starred quantities carry the errors of [`params`]: range bias and scale, scan-angle
 //!   offset and scale, scan-plane tilt, boresight, INS attitude, both lever arms, GNSS bias,

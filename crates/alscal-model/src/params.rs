@@ -1,5 +1,5 @@
 //! The systematic error parameters of the seed's eq. (2), each defined once
-//! (MODEL.md section 4, seed Tables 3 and 4).
+//! (docs/model.md section 4, seed Tables 3 and 4).
 //!
 //! [`Param`] names one scalar component (`boresight.roll`, `lever_arm_scanner.z`, ...);
 //! [`Param::spec`] gives its name, unit, typical size, the seed's symbol and how it enters
@@ -98,13 +98,13 @@ pub struct ParamSpec {
     pub component: Option<usize>,
     /// The unit its value is written in.
     pub unit: Unit,
-    /// The typical size of the error (MODEL.md section 4, seed Table 4), in `unit`.
+    /// The typical size of the error (docs/model.md section 4, seed Table 4), in `unit`.
     pub typical: f64,
     /// Where the typical value comes from.
     pub typical_source: &'static str,
     /// The seed's symbol (Table 3).
     pub seed_symbol: &'static str,
-    /// How it enters the multi-sensor equation (MODEL.md section 4).
+    /// How it enters the multi-sensor equation (docs/model.md section 4).
     pub enters_as: &'static str,
 }
 

@@ -1,4 +1,4 @@
-//! Elementary rotations and the project's one Euler convention (MODEL.md section 3).
+//! Elementary rotations and the project's one Euler convention (docs/model.md section 3).
 //!
 //! Every "roll, pitch, yaw" triple in alscal means `Rz(yaw) · Ry(pitch) · Rx(roll)`, with
 //!

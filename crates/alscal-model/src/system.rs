@@ -1,5 +1,5 @@
 //! The installed system: lever arms, nominal mounting, trajectory reference point and the
-//! systematic errors (the system file's contents, MODEL.md sections 3 and 4).
+//! systematic errors (the system file's contents, docs/model.md sections 3 and 4).
 
 use crate::frames::{Body, Vector};
 use crate::params::ErrorParams;
@@ -27,7 +27,7 @@ pub struct SystemModel {
     pub lever_arm_antenna: Vector<Body>,
     /// Nominal scanner-to-body rotation `R_LN` (radians).
     pub mounting: RollPitchYaw,
-    /// The systematic errors of MODEL.md section 4.
+    /// The systematic errors of docs/model.md section 4.
     pub errors: ErrorParams,
 }
 

@@ -1,4 +1,4 @@
-//! The GNSS/INS trajectory and its interpolation to pulse times (MODEL.md section 3; the
+//! The GNSS/INS trajectory and its interpolation to pulse times (docs/model.md section 3; the
 //! seed's section 2.2 on interpolation errors).
 //!
 //! # Method

@@ -4,10 +4,10 @@
 //! (1000 m, ±30°), on all cores; and the analytic Jacobian alone. The target is 2 million points
 //! per second on 2 cores (docs/validation/performance.md); criterion prints the throughput in
 //! elements (points) per second.
+use alscal_design::NominalStrip;
 use alscal_model::prelude::*;
 use alscal_sensitivity::analysis::SensitivityAnalysis;
 use alscal_sensitivity::budget::ErrorBudget;
-use alscal_sensitivity::design::NominalStrip;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 fn bench(c: &mut Criterion) {

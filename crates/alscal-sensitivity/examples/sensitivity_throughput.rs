@@ -4,10 +4,10 @@
 //!
 //! `cargo run --release -p alscal-sensitivity --example sensitivity_throughput [POINTS]` (default 1 million;
 //! docs/validation/performance.md gives the figure for 10 million).
+use alscal_design::NominalStrip;
 use alscal_model::prelude::*;
 use alscal_sensitivity::analysis::SensitivityAnalysis;
 use alscal_sensitivity::budget::ErrorBudget;
-use alscal_sensitivity::design::NominalStrip;
 use std::time::Instant;
 
 /// User + system CPU time of this process, seconds (None off Linux).

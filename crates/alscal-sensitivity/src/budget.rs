@@ -1,5 +1,5 @@
 //! The error budget: the typical size of each error parameter at which displacements are
-//! evaluated (MODEL.md section 4, the seed's Table 4 by default).
+//! evaluated (docs/model.md section 4, the seed's Table 4 by default).
 //!
 //! # File format
 //!
@@ -48,7 +48,7 @@ struct BudgetFile {
 }
 
 impl ErrorBudget {
-    /// The seed's typical values (MODEL.md section 4).
+    /// The seed's typical values (docs/model.md section 4).
     pub fn seed() -> Self {
         Self::default()
     }

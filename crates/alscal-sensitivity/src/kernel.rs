@@ -1,6 +1,6 @@
 //! The per-point kernel: the exact displacement `P*(p_typ) − P` and the first-order one
 //! `J · p_typ` of one ground point for every parameter component, in east/north/up at the point
-//! (MODEL.md section 5).
+//! (docs/model.md section 5).
 //!
 //! # Method
 //!

@@ -3,9 +3,9 @@
 //! The seed's central result (its section 4 and Table 5) is a list of formulas for how each
 //! systematic error moves a ground point, and its conclusion is that a calibration should estimate
 //! the parameters with **large sensitivity and low correlation**. The seed never evaluates the
-//! formulas over a survey; this crate does, over a survey or a nominal strip (MODEL.md section 5,
+//! formulas over a survey; this crate does, over a survey or a nominal strip (docs/model.md section 5,
 //! `docs/sensitivity.md`), and reports them with the design analysis that makes the choice
-//! ([`alscal_design`], MODEL.md sections 6 and 7).
+//! ([`alscal_design`], docs/model.md sections 6 and 7).
 //!
 //! - [`kernel`]: per point, the exact displacement `P*(p_typ) − P` and the first-order one
 //!   `J p_typ` of every parameter component, in east/north/up at the point;
@@ -15,7 +15,9 @@
 //! - [`budget`]: the typical values (the seed's Table 4 by default) and their TOML file;
 //! - [`survey`]: the nominal strip that stands for a survey, for its default calibration design;
 //! - [`report`] and [`svg`]: JSON, CSV, Markdown and a self-contained HTML report with inline SVG
-//!   (with sweeps over flying height and scan angle of a nominal strip).
+//!   (with sweeps over flying height and scan angle of a nominal strip);
+//! - [`run`]: a run over files (a survey's trajectory and measurements, or a nominal strip) that
+//!   writes the outputs of `alscal sensitivity`.
 //!
 //! Nominal strips, calibration designs and the correlation analysis that recommends the
 //! parameters to estimate are in [`alscal_design`].
@@ -43,22 +45,10 @@ pub mod budget;
 pub mod error;
 pub mod kernel;
 pub mod report;
+pub mod run;
 pub mod seed;
 pub mod stats;
 pub mod survey;
 pub mod svg;
 
 pub use error::SensitivityError;
-
-/// The design analysis at its former path, for crates not yet switched to [`alscal_design`].
-#[doc(hidden)]
-pub mod correlation {
-    pub use alscal_design::correlation::*;
-    pub use alscal_design::site::*;
-}
-
-/// Nominal strips at their former path, for crates not yet switched to [`alscal_design`].
-#[doc(hidden)]
-pub mod design {
-    pub use alscal_design::strip::*;
-}

@@ -278,7 +278,7 @@ pub fn html(
     let _ = write!(
         h,
         "<h1>{}</h1><p class=\"note\">{} points. Displacements are in the local east/north/up frame at each point \
-         (MODEL.md section 5): horizontal √(dE²+dN²), vertical dU. Exact: P*(p<sub>typ</sub>) − P from the full \
+         (docs/model.md section 5): horizontal √(dE²+dN²), vertical dU. Exact: P*(p<sub>typ</sub>) − P from the full \
          equation; first order: J·p<sub>typ</sub> from the analytic derivatives.</p>",
         svg::escape(title),
         report.points

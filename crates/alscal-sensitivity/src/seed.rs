@@ -1,5 +1,5 @@
-//! The seed's analysis reproduced (issue 3, item 5): the displacement of every parameter at the
-//! seed's typical values (its Table 4, MODEL.md section 4) for a 1000 m flying height and a ±30°
+//! The seed's analysis reproduced: the displacement of every parameter at the
+//! seed's typical values (its Table 4, docs/model.md section 4) for a 1000 m flying height and a ±30°
 //! field of view, and the ranking. `docs/seed-analysis.md` is this module's output; a test
 //! regenerates it and fails when the committed file differs.
 
@@ -39,9 +39,9 @@ pub fn seed_analysis_markdown() -> Result<String, SensitivityError> {
          `ALSCAL_REGENERATE=1 cargo test -p alscal-sensitivity --test seed_analysis`); do not edit. -->\n\n\
          The seed (Yoo, Lee, Kim, Kang, *Error Analysis and Modeling of Airborne LIDAR System*, section 4 \
          and Table 5) gives the displacement of a ground point for each systematic error as a formula; \
-         here every formula is evaluated, exactly (`P*(p_typ) − P`, MODEL.md section 5) and to first \
+         here every formula is evaluated, exactly (`P*(p_typ) − P`, docs/model.md section 5) and to first \
          order (`J p_typ`), over a nominal strip, at the typical values of the seed's Table 4 \
-         (MODEL.md section 4; range bias 2 cm, range scale 20 ppm and scan-angle scale 100 ppm are the \
+         (docs/model.md section 4; range bias 2 cm, range scale 20 ppm and scan-angle scale 100 ppm are the \
          project's choices, the seed gives none).\n\n\
          **Strip**: flying height {} m above flat ground (the WGS84 ellipsoid), ±{}° field of view, \
          {} m/s heading north, {} m long, {} pulses/s and {} scan lines/s (oscillating mirror), at \
@@ -104,7 +104,7 @@ pub fn seed_analysis_markdown() -> Result<String, SensitivityError> {
     }
     let merged: Vec<_> = c.candidates.iter().filter(|x| x.merged_because.is_some()).collect();
     if !merged.is_empty() {
-        let _ = writeln!(out, "\nMerged before the analysis (MODEL.md section 7):\n");
+        let _ = writeln!(out, "\nMerged before the analysis (docs/model.md section 7):\n");
         for m in merged {
             let _ = writeln!(out, "- `{}`: {}", m.name, m.merged_because.as_deref().unwrap_or(""));
         }

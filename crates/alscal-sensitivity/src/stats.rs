@@ -1,5 +1,5 @@
 //! Statistics of displacements over points: RMS and maximum horizontal (`√(dE² + dN²)`),
-//! vertical (`dU`) and 3D, for the exact and the first-order displacement (MODEL.md section 5).
+//! vertical (`dU`) and 3D, for the exact and the first-order displacement (docs/model.md section 5).
 
 use crate::kernel::PointDisplacements;
 use alscal_model::params::N_PARAMS;

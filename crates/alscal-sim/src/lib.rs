@@ -1,7 +1,7 @@
 //! # alscal-sim: an airborne LiDAR survey simulator
 //!
-//! Simulates a survey with every systematic error of the model (MODEL.md section 4), the
-//! seed's future work (time-varying INS errors, a realistic flight over a DEM: MODEL.md section 6)
+//! Simulates a survey with every systematic error of the model (docs/model.md section 4), the
+//! seed's future work (time-varying INS errors, a realistic flight over a DEM: docs/model.md section 6)
 //! and the interpolation errors of the seed's section 2.2, to produce ground truth for
 //! calibration and uncertainty. The user guide is `docs/simulator.md`.
 //!

@@ -1,5 +1,5 @@
 //! The navigation solution as the GNSS/INS would record it, built from the truth so that the
-//! model's parameters (MODEL.md section 4) undo its systematic errors exactly.
+//! model's parameters (docs/model.md section 4) undo its systematic errors exactly.
 //!
 //! # The inversion
 //!
@@ -17,7 +17,7 @@
 //! t_R    = p_T + M a_G* − R_GW(t_R) Δ_NED          (GNSS bias and antenna lever arm undone)
 //! ```
 //!
-//! with `a_G* = a_G + Δa_G` (`a_G` applied only for an antenna-referenced trajectory: MODEL.md
+//! with `a_G* = a_G + Δa_G` (`a_G` applied only for an antenna-referenced trajectory: docs/model.md
 //! section 4). The second equation is solved by fixed-point iteration (`R_GW` changes by
 //! 1.6·10⁻⁸ rad per 10 cm: three rounds reach 10⁻¹⁵ m). The clock offset is a time-scale
 //! difference: the trajectory is on the true time scale and the scanner stamps a pulse emitted at

@@ -12,7 +12,7 @@
 //! ```
 //!
 //! plus the range and scan-angle noise. With the navigation trajectory of
-//! [`crate::navigation`] this inverts MODEL.md section 4's equation exactly. Pulses are processed
+//! [`crate::navigation`] this inverts docs/model.md section 4's equation exactly. Pulses are processed
 //! in chunks of [`CHUNK`] in parallel (rayon); chunk `k` draws its noise from its own ChaCha8
 //! stream, so the output does not depend on the thread count.
 
@@ -611,7 +611,7 @@ impl<'a> Kernel<'a> {
             let p_t = geodetic_to_ecef(&g).v;
             let m = r_gw(g.lat, g.lon).m * pose.attitude.m;
             let o = p_t + m * self.a_l;
-            // d = R_LN* Ry(ε + β)(0, sin α*, cos α*): MODEL.md section 4 with the pulse's β.
+            // d = R_LN* Ry(ε + β)(0, sin α*, cos α*): docs/model.md section 4 with the pulse's β.
             let mut d = self.r_ln * beam_direction(alpha_true, self.tilt + beta).v;
             if self.divergence > 0.0 {
                 d = perturb_within_cone(&d, 0.5 * self.divergence, &mut rng);

@@ -18,7 +18,7 @@
 //!   `sigma` its standard deviation in the parameter's written unit (m, ppm, deg, s); `unit`, if
 //!   present, must be that unit's symbol; the estimate (`estimate` or `value`) is not used here
 //!   (the system file carries the calibrated values).
-//! - A merged estimate (MODEL.md section 7: `C = Σ c_m p_m`, estimated once and applied to one
+//! - A merged estimate (docs/model.md section 7: `C = Σ c_m p_m`, estimated once and applied to one
 //!   member) names the combination in `name` and gives `members` (`[["boresight.roll", 1.0],
 //!   ["scan_angle_offset", -1.0]]`) and `applied_to` (the member the calibrated system changed):
 //!   its uncertainty is taken as that of `applied_to`, scaled by `1/c_applied`, since the
@@ -28,7 +28,7 @@
 //!   is used; with neither the parameters are taken as uncorrelated with their `sigma`s.
 //!
 //! The matrix must be symmetric (to 1e-9 relative) and positive semi-definite (eigenvalues above
-//! −1e-9 of the largest): calibrations of MODEL.md section 7's merged parameters may be singular.
+//! −1e-9 of the largest): calibrations of docs/model.md section 7's merged parameters may be singular.
 
 use crate::error::TpuError;
 use alscal_model::params::Param;

@@ -1,8 +1,8 @@
 //! # alscal-tpu: per-point total propagated uncertainty of airborne LiDAR points
 //!
 //! The seed (Yoo, Lee, Kim, Kang, *Error Analysis and Modeling of Airborne LIDAR System*) models
-//! the **systematic** errors of the multi-sensor equation (its eq. 2, MODEL.md section 4) and their
-//! first-order effect on a ground point (its Table 5, MODEL.md section 5). Every one of them has a
+//! the **systematic** errors of the multi-sensor equation (its eq. 2, docs/model.md section 4) and their
+//! first-order effect on a ground point (its Table 5, docs/model.md section 5). Every one of them has a
 //! **random** counterpart: sensor noise (GNSS position, INS attitude, range, scan angle, time) and
 //! the remaining uncertainty of the installation (boresight, lever arms) or of a calibration.
 //! This crate propagates those standard deviations through the analytic Jacobian of
@@ -19,7 +19,9 @@
 //! - [`normals`]: PCA normals from the k nearest points (kiddo k-d tree);
 //! - [`montecarlo`]: sampled versus propagated covariance;
 //! - [`summary`]: per-strip statistics (streaming histograms) and the 95 % confidence factors;
-//! - [`report`]: a self-contained HTML report with an inline SVG map.
+//! - [`report`]: a self-contained HTML report with an inline SVG map;
+//! - [`run`]: a run over files (measurements or LAS/LAZ, trajectory, system and uncertainty files)
+//!   writing the per-point σ, the summary JSON ([`run::TpuSummary`]) and the report.
 //!
 //! ```
 //! use alscal_model::prelude::*;
@@ -55,6 +57,7 @@ pub mod montecarlo;
 pub mod normals;
 pub mod propagate;
 pub mod report;
+pub mod run;
 pub mod sources;
 pub mod summary;
 

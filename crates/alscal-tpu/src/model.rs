@@ -1,6 +1,6 @@
 //! The random error model: the uncertainty file (TOML, docs/uncertainty.md) and its SI form.
 //!
-//! Every systematic error of MODEL.md section 4 has a random counterpart: the sensors' noise
+//! Every systematic error of docs/model.md section 4 has a random counterpart: the sensors' noise
 //! (GNSS position, INS attitude, range, scan angle, time) and the remaining uncertainty of the
 //! installation (boresight, lever arms). The file gives each as a 1-sigma standard deviation in
 //! the units users write (metres, degrees, seconds, ppm); every key is optional (absent = 0) and
@@ -20,7 +20,7 @@
 //! ppm = 0.0           # ppm of the range
 //! [scan_angle]
 //! sigma = 0.001       # deg
-//! [boresight]         # deg, about the body axes (ΔR_LN of MODEL.md section 4)
+//! [boresight]         # deg, about the body axes (ΔR_LN of docs/model.md section 4)
 //! roll = 0.001
 //! pitch = 0.001
 //! yaw = 0.004
@@ -302,8 +302,9 @@ pub struct UncertaintyModel {
     /// The calibration's covariance (added).
     pub calibration: Option<CalibrationCovariance>,
     /// The SMRMSG file named by `sources.smrmsg` (resolved against the uncertainty file's folder).
-    /// This crate reads no trajectory files: the caller reads it (`alscal_formats::smrmsg`) and
-    /// sets [`UncertaintyModel::epochs`]; until then the constant sigmas apply.
+    /// [`UncertaintyModel::read`] only resolves it: the caller reads it (`alscal_formats::smrmsg`,
+    /// as [`crate::run`] does) and sets [`UncertaintyModel::epochs`]; until then the constant
+    /// sigmas apply.
     pub smrmsg: Option<PathBuf>,
 }
 

@@ -2,7 +2,7 @@
 //!
 //! # Method (docs/uncertainty.md)
 //!
-//! With `J_k = ∂P*_W/∂x_k` the derivative of the ground point (seed eq. 2, MODEL.md section 4)
+//! With `J_k = ∂P*_W/∂x_k` the derivative of the ground point (seed eq. 2, docs/model.md section 4)
 //! with respect to the independent random input `x_k` of standard deviation `σ_k`, and `C` the
 //! calibration's covariance of the parameters `p` with derivatives `J_p`,
 //!
@@ -10,7 +10,7 @@
 //! Σ_W = Σ_k σ_k² J_k J_kᵀ + J_p C J_pᵀ          Σ_ENU = R_WE Σ_W R_WEᵀ   (ENU at the point)
 //! ```
 //!
-//! The columns come from the analytic Jacobian of `alscal_model::jacobian` (MODEL.md section 5):
+//! The columns come from the analytic Jacobian of `alscal_model::jacobian` (docs/model.md section 5):
 //! each random input acts through the parameter of [`crate::sources::SOURCES`] (GNSS noise
 //! through `gnss_bias_ned`, `R_GW e_k`; range noise, with the footprint term, through
 //! `range_bias`, the beam direction `M R_LN* d`; time through `time_offset`, `dP/dt`; ...), except
@@ -129,6 +129,20 @@ impl PointTpu {
     #[inline]
     pub fn vertical_95(&self) -> f64 {
         VERTICAL_95 * self.sigma_up()
+    }
+    /// The values the per-point outputs give, in their column order: σ east, north, up,
+    /// horizontal and vertical, then the 95 % horizontal and vertical values, m.
+    #[inline]
+    pub fn reported(&self) -> [f64; 7] {
+        [
+            self.sigma_east(),
+            self.sigma_north(),
+            self.sigma_up(),
+            self.sigma_horizontal(),
+            self.sigma_vertical(),
+            self.horizontal_95(),
+            self.vertical_95(),
+        ]
     }
 }
 

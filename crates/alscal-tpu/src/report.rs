@@ -171,7 +171,7 @@ pub fn html(r: &ReportInput) -> String {
     s.push_str("<h1>Total propagated uncertainty</h1>");
     s.push_str(
         "<p>Per-point covariance from first-order propagation of the random error model through the analytic \
-         Jacobian of the multi-sensor equation (seed eq. 2, MODEL.md sections 4–5). All σ are 1-sigma; \
+         Jacobian of the multi-sensor equation (seed eq. 2, docs/model.md sections 4–5). All σ are 1-sigma; \
          95 % values: horizontal = 2.4477·√((σ<sub>E</sub>²+σ<sub>N</sub>²)/2) (NSSDA circular), \
          vertical = 1.96·σ<sub>U</sub>.</p>",
     );

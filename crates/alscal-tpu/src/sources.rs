@@ -2,7 +2,7 @@
 //! ([`SOURCES`]) that the uncertainty file, the propagation, the Monte Carlo check and the
 //! summary all read.
 //!
-//! Every source but the INS attitude noise acts through a systematic-error parameter of MODEL.md
+//! Every source but the INS attitude noise acts through a systematic-error parameter of docs/model.md
 //! section 4: a GNSS position error is a `gnss_bias_ned`, range noise a `range_bias`, and so on, so
 //! its column of the Jacobian is that parameter's ([`ActsThrough::Param`]). INS attitude noise is
 //! noise in the Euler angles of `R_NG`, whose columns are derived in [`crate::propagate`]

@@ -8,7 +8,6 @@
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod commands;
-mod pipeline;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -16,7 +15,7 @@ use std::process::ExitCode;
 
 /// alscal: airborne LiDAR error analysis, simulation and calibration.
 ///
-/// Conventions (MODEL.md): body frame x forward, y right, z down; roll, pitch, yaw compose as
+/// Conventions (docs/model.md): body frame x forward, y right, z down; roll, pitch, yaw compose as
 /// Rz(yaw)·Ry(pitch)·Rx(roll); angles in files are degrees, lengths metres, times GPS seconds.
 #[derive(Parser, Debug)]
 #[command(name = "alscal", version, about, long_about = None, propagate_version = true)]
