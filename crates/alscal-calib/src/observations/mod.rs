@@ -1,11 +1,12 @@
 //! The observations of the adjustment, one kind per module, and where they come from.
 //!
 //! - [`patches`]: the planar patches in the strips' overlaps (the correspondences);
-//! - [`plane`]: a pulse on a patch: its point-to-plane residual and its row over the unknowns;
+//! - `plane`: a pulse on a patch: its point-to-plane residual and its row over the unknowns;
 //! - [`control`]: surveyed control points and planes, observed as patches with priors;
-//! - [`prior`]: a priori knowledge as pseudo-observations (a control target's plane).
+//! - `prior`: a priori knowledge as pseudo-observations (a control target's plane, the
+//!   parameters' a priori σ).
 //!
-//! Every observation is evaluated at the same [`Estimates`]: the system and, when asked for, the
+//! Every observation is evaluated at the same estimates: the system and, when asked for, the
 //! per-strip trajectory corrections.
 
 pub mod control;
